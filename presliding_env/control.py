@@ -1,0 +1,266 @@
+"""Reference controllers: P-PI (seed eqs. 3–4), PI-PI (eq. 11), P-PI-FFFO (eqs. 17–21).
+
+All three share one numba kernel, :func:`controller_step`, that the episode simulator, the
+environments and the thin Python wrappers below call.  Discrete forms (Ts = control period)::
+
+    v_cmd = sat_vmax(P·e + x_int),  x_int += I·e·Ts          (PI-PI only, e = x_ref − x̂)
+    u_PI  = Kp·(v_cmd − v̂) + v_int,  v_int += Ki·(v_cmd − v̂)·Ts
+    u     = sat_umax(u_PI + F̂ + Δu)                           (F̂ only with the FFFO)
+
+Anti-windup (on by default): an integrator does not integrate while the torque (or, for the
+outer one, the velocity reference) is saturated and its input pushes further into the limit.
+
+FFFO (driven by ẋin = v_cmd, the P-loop output)::
+
+    f     = u_prev − m_n·â − F_n(v̂)                        (18) nominal 2SEP copy on the encoder
+    F̂⁺    = (S + f) + (F̂ + Δz1 − (S + f))·exp(−B·|Δx_in|/|S|)  (19)–(21), exact for L = B|ẋin|/|S|
+
+with Δx_in = v_cmd·Ts and z1 the 2SEP presliding state driven by Δx_in.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+from numba import njit
+
+from . import layout as L
+from ._validate import check_range
+from .friction.twosep import TwoSEPParams, lag_update, presliding_update
+
+
+@njit(cache=True)
+def fffo_step(s, p, v_in: float) -> float:
+    """One FFFO sample; returns the friction estimate F̂ to add to the PI output."""
+    ts = p[L.TS]
+    fc, fs, vs, delta, k, b = p[L.N_FC], p[L.N_FS], p[L.N_VS], p[L.N_DELTA], p[L.N_K], p[L.N_B]
+    # nominal model driven by the measured motion (input to eq. 18)
+    dx_meas = s[L.X_MEAS] - s[L.X_MEAS_PREV]
+    z1_old = s[L.FN_Z1]
+    z1, z1r, d = presliding_update(z1_old, s[L.FN_Z1R], s[L.FN_DIR], dx_meas, fc, k)
+    f_nom = lag_update(s[L.FN_F], z1 - z1_old, dx_meas, s[L.V_MEAS], fc, fs, vs, delta, b)
+    s[L.FN_Z1], s[L.FN_Z1R], s[L.FN_DIR], s[L.FN_F] = z1, z1r, d, f_nom
+    accel = (s[L.V_MEAS] - s[L.V_MEAS_PREV]) / ts
+    f_res = s[L.U_APPLIED] - p[L.N_M] * accel - f_nom  # eq. 18
+    s[L.FO_RESID] = f_res
+    # observer driven by the P-loop output (eqs. 19–21)
+    dx_in = v_in * ts
+    z1_old = s[L.FO_Z1]
+    z1, z1r, d = presliding_update(z1_old, s[L.FO_Z1R], s[L.FO_DIR], dx_in, fc, k)
+    s[L.FO_Z1], s[L.FO_Z1R], s[L.FO_DIR] = z1, z1r, d
+    fhat = f_res + lag_update(s[L.FO_FHAT] - f_res, z1 - z1_old, dx_in, v_in, fc, fs, vs, delta, b)
+    s[L.FO_FHAT] = fhat
+    return fhat
+
+
+@njit(cache=True)
+def controller_step(s, p, x_ref: float, u_residual: float) -> float:
+    """Reference controller + residual → saturated torque command [Nm]. Updates s."""
+    ts = p[L.TS]
+    ctrl = p[L.CTRL]
+    u_max = p[L.U_MAX]
+    e = x_ref - s[L.X_MEAS]
+    u_base = 0.0
+    ev = 0.0
+    v_clipped = False
+    if ctrl != L.CTRL_NONE:
+        v_cmd = p[L.PGAIN] * e + s[L.INT_X]
+        v_max = p[L.V_MAX]
+        if v_cmd > v_max:
+            v_cmd = v_max
+            v_clipped = True
+        elif v_cmd < -v_max:
+            v_cmd = -v_max
+            v_clipped = True
+        s[L.V_CMD] = v_cmd
+        ev = v_cmd - s[L.V_MEAS]
+        u_base = p[L.KP] * ev + s[L.INT_V]
+        if ctrl == L.CTRL_FFFO:
+            u_base += fffo_step(s, p, v_cmd)
+    s[L.U_BASE] = u_base
+    u = u_base + u_residual
+    saturated = False
+    if u > u_max:
+        u = u_max
+        saturated = True
+    elif u < -u_max:
+        u = -u_max
+        saturated = True
+    s[L.SATURATED] = 1.0 if saturated else 0.0
+    if ctrl != L.CTRL_NONE:
+        aw = p[L.ANTIWINDUP] != 0.0
+        if not (aw and saturated and ev * u > 0.0):
+            s[L.INT_V] += p[L.KI] * ev * ts
+        if ctrl == L.CTRL_PIPI and not (aw and (v_clipped or saturated) and e * u > 0.0):
+            s[L.INT_X] += p[L.IGAIN] * e * ts
+    return u
+
+
+# ---------------------------------------------------------------------------------------
+# Thin Python objects: gains + nominal model, packing, reset(), step() and predict()
+
+
+@dataclass(frozen=True)
+class Controller:
+    """Base of the reference controllers (paper gains by default).
+
+    ===========  ==========  =======  ====================================
+    field        unit        default  meaning / allowed range
+    ===========  ==========  =======  ====================================
+    kp           Nm/(mm/s)   0.01     velocity-loop proportional, [0, 100]
+    ki           Nm/mm       0.1      velocity-loop integral, [0, 1e4]
+    p            1/s         100      position-loop gain, [0, 1e5]
+    antiwindup   –           True     conditional integration at saturation
+    ===========  ==========  =======  ====================================
+    """
+
+    name: ClassVar[str] = ""
+    kind: ClassVar[int] = L.CTRL_NONE
+    kp: float = 0.01
+    ki: float = 0.1
+    p: float = 100.0
+    antiwindup: bool = True
+
+    def __post_init__(self) -> None:
+        o = type(self).__name__
+        object.__setattr__(self, "kp", check_range(o, "kp", self.kp, 0, 100, unit="Nm/(mm/s)"))
+        object.__setattr__(self, "ki", check_range(o, "ki", self.ki, 0, 1e4, unit="Nm/mm"))
+        object.__setattr__(self, "p", check_range(o, "p", self.p, 0, 1e5, unit="1/s"))
+        object.__setattr__(self, "antiwindup", bool(self.antiwindup))
+
+    def pack_into(self, params: np.ndarray) -> None:
+        params[L.CTRL] = self.kind
+        params[L.KP], params[L.KI], params[L.PGAIN] = self.kp, self.ki, self.p
+        params[L.IGAIN] = 0.0
+        params[L.ANTIWINDUP] = 1.0 if self.antiwindup else 0.0
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        for key, value in d.items():
+            if isinstance(value, dict):
+                d[key] = {"model": "2sep", **value}
+        return {"controller": self.name, **d}
+
+    # -- use in a hand-written loop -------------------------------------------------
+    def bind(self, axis: Any = None, sensors: Any = None) -> BoundController:
+        """A stateful controller for the given axis (sample period, limits)."""
+        from .params import build_params
+
+        return BoundController(self, build_params(axis, "none", sensors, self))
+
+
+class BoundController:
+    """A controller with its own state for user-written loops.
+
+    ``step(x_ref, x_meas, v_meas, u_residual=0)`` returns the saturated torque [Nm];
+    ``reset()`` clears integrators and observer state.
+    """
+
+    def __init__(self, controller: Controller, params: np.ndarray) -> None:
+        self.controller = controller
+        self.params = params
+        self.state = np.zeros(L.N_STATE)
+
+    def reset(self) -> None:
+        self.state[:] = 0.0
+
+    def step(self, x_ref_mm: float, x_meas_mm: float, v_meas_mm_s: float, u_residual_nm: float = 0.0) -> float:
+        s = self.state
+        if s[L.SENSOR_READY] == 0.0:
+            s[L.X_MEAS] = x_meas_mm
+            s[L.SENSOR_READY] = 1.0
+        s[L.X_MEAS_PREV], s[L.V_MEAS_PREV] = s[L.X_MEAS], s[L.V_MEAS]
+        s[L.X_MEAS], s[L.V_MEAS] = x_meas_mm, v_meas_mm_s
+        u = controller_step(s, self.params, float(x_ref_mm), float(u_residual_nm))
+        s[L.U_APPLIED] = u
+        return float(u)
+
+
+@dataclass(frozen=True)
+class NoController(Controller):
+    """No base controller: the residual is the whole torque."""
+
+    name: ClassVar[str] = "none"
+    kind: ClassVar[int] = L.CTRL_NONE
+
+
+@dataclass(frozen=True)
+class PPI(Controller):
+    """P position loop around a PI velocity loop (seed eqs. 3–4)."""
+
+    name: ClassVar[str] = "p-pi"
+    kind: ClassVar[int] = L.CTRL_PPI
+
+
+@dataclass(frozen=True)
+class PIPI(Controller):
+    """PI position loop around a PI velocity loop (seed eq. 11); ``i`` in 1/s², [0, 1e6]."""
+
+    name: ClassVar[str] = "pi-pi"
+    kind: ClassVar[int] = L.CTRL_PIPI
+    i: float = 10.0
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        object.__setattr__(self, "i", check_range("PIPI", "i", self.i, 0, 1e6, unit="1/s^2"))
+
+    def pack_into(self, params: np.ndarray) -> None:
+        super().pack_into(params)
+        params[L.IGAIN] = self.i
+
+
+def _default_nominal() -> TwoSEPParams:
+    # The identified model: plant defaults with Coulomb level and stiffness 20 % low,
+    # the mismatch a one-off identification typically leaves (README "Default axis").
+    return TwoSEPParams(fc_nm=0.04, fs_nm=0.052, vs_mm_s=2.0, delta=1.0, k_nm_mm=16.0, b_nm_mm=1.0)
+
+
+@dataclass(frozen=True)
+class PPIFFFO(Controller):
+    """P-PI with the feed-forward friction observer (seed eqs. 17–21).
+
+    ``nominal`` is the *identified* 2SEP model (default: the plant's 2SEP defaults with Fc,
+    Fs and K 20 % low), ``nominal_inertia`` the identified inertia [Nm·s²/mm] (default
+    3.1e-5, the default axis' total). Neither is taken from the plant automatically.
+    """
+
+    name: ClassVar[str] = "p-pi-fffo"
+    kind: ClassVar[int] = L.CTRL_FFFO
+    nominal: TwoSEPParams = field(default_factory=_default_nominal)
+    nominal_inertia: float = 3.1e-5
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if isinstance(self.nominal, dict):
+            object.__setattr__(self, "nominal", TwoSEPParams(**{k: v for k, v in self.nominal.items() if k != "model"}))
+        if not isinstance(self.nominal, TwoSEPParams):
+            raise ValueError(f"PPIFFFO.nominal must be TwoSEPParams, got {type(self.nominal).__name__}")
+        object.__setattr__(
+            self,
+            "nominal_inertia",
+            check_range("PPIFFFO", "nominal_inertia", self.nominal_inertia, 0, 1, unit="Nm s^2/mm"),
+        )
+
+    def pack_into(self, params: np.ndarray) -> None:
+        super().pack_into(params)
+        n = self.nominal
+        params[L.N_M] = self.nominal_inertia
+        params[L.N_FC], params[L.N_FS], params[L.N_VS] = n.fc_nm, n.fs_nm, n.vs_mm_s
+        params[L.N_DELTA], params[L.N_K], params[L.N_B] = n.delta, n.k_nm_mm, n.b_nm_mm
+
+
+CONTROLLERS: dict[str, type[Controller]] = {c.name: c for c in (PPI, PIPI, PPIFFFO, NoController)}
+
+
+def make_controller(spec: str | Controller | None) -> Controller:
+    """Controller from a name ("p-pi", "pi-pi", "p-pi-fffo", "none") or an instance."""
+    if spec is None:
+        return NoController()
+    if isinstance(spec, Controller):
+        return spec
+    key = str(spec).lower()
+    if key not in CONTROLLERS:
+        raise ValueError(f"controller={spec!r} is unknown; choose one of {', '.join(map(repr, CONTROLLERS))}")
+    return CONTROLLERS[key]()

@@ -1,0 +1,57 @@
+"""Friction models, one module each, selectable by name ("2sep" is the default)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from .base import FrictionParams
+from .coulomb import CoulombParams
+from .dahl import DahlParams
+from .gms import GMSParams
+from .lugre import LuGreParams
+from .none import NoFrictionParams
+from .twosep import TwoSEPParams
+
+FRICTION_MODELS: dict[str, type[FrictionParams]] = {
+    cls.name: cls for cls in (TwoSEPParams, LuGreParams, DahlParams, GMSParams, CoulombParams, NoFrictionParams)
+}
+
+
+def make_friction(spec: str | FrictionParams | dict[str, Any] | None = "2sep") -> FrictionParams:
+    """Friction parameters from a model name, a params object or ``{"model": name, **fields}``.
+
+    Unknown names raise ValueError listing the known ones; unknown fields raise ValueError.
+    """
+    if spec is None:
+        return NoFrictionParams()
+    if isinstance(spec, FrictionParams):
+        return spec
+    if isinstance(spec, str):
+        key = spec.lower()
+        if key not in FRICTION_MODELS:
+            raise ValueError(f"friction={spec!r} is unknown; choose one of {', '.join(map(repr, FRICTION_MODELS))}")
+        return FRICTION_MODELS[key]()
+    if isinstance(spec, dict):
+        fields = dict(spec)
+        name = str(fields.pop("model", "2sep"))
+        cls = type(make_friction(name))
+        known = set(cls.__dataclass_fields__)
+        unknown = set(fields) - known
+        if unknown:
+            raise ValueError(f"friction fields {sorted(unknown)} unknown for {name!r}; known: {sorted(known)}")
+        fields = {k: tuple(v) if isinstance(v, list) else v for k, v in fields.items()}
+        return cls(**fields)
+    raise ValueError(f"friction must be a model name, a FrictionParams or a dict, got {type(spec).__name__}")
+
+
+__all__ = [
+    "FRICTION_MODELS",
+    "CoulombParams",
+    "DahlParams",
+    "FrictionParams",
+    "GMSParams",
+    "LuGreParams",
+    "NoFrictionParams",
+    "TwoSEPParams",
+    "make_friction",
+]

@@ -1,0 +1,98 @@
+"""Static friction: regularized Stribeck curve plus optional viscous term.
+
+::
+
+    F(v) = |S(v)|·tanh(v/v_eps) + σ2·v
+
+``v_eps`` regularizes the sign at zero velocity; the plant solves this velocity-stiff law
+implicitly (linearized about the predicted velocity), so small ``v_eps`` stays stable.
+No presliding: the force is zero at rest, which is what makes it the "no memory" control.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import ClassVar
+
+from numba import njit
+
+from .._validate import check_range
+from ..layout import FP0, FT0
+from .base import ST_FORCE, ST_VEL, FrictionParams
+from .stribeck import stribeck_abs
+
+
+@dataclass(frozen=True)
+class CoulombParams(FrictionParams):
+    """Regularized Stribeck + viscous parameters.
+
+    ===============  =========  =======  ================================
+    field            unit       default  meaning / allowed range
+    ===============  =========  =======  ================================
+    fc_nm            Nm         0.05     Coulomb level, (0, 1.9]
+    fs_nm            Nm         0.065    static level, [fc_nm, 1.9]
+    vs_mm_s          mm/s       2.0      Stribeck velocity, (0, 1e4]
+    delta            –          1.0      Stribeck exponent, [0.5, 2]
+    viscous_nm_s_mm  Nm·s/mm    0.0      viscous coefficient, [0, 1]
+    v_eps_mm_s       mm/s       0.05     sign regularization, (0, 100]
+    ===============  =========  =======  ================================
+    """
+
+    name: ClassVar[str] = "coulomb"
+    model_id: ClassVar[int] = 1
+    fc_nm: float = 0.05
+    fs_nm: float = 0.065
+    vs_mm_s: float = 2.0
+    delta: float = 1.0
+    viscous_nm_s_mm: float = 0.0
+    v_eps_mm_s: float = 0.05
+
+    def __post_init__(self) -> None:
+        o = type(self).__name__
+        s = object.__setattr__
+        s(self, "fc_nm", check_range(o, "fc_nm", self.fc_nm, 0.0, 1.9, low_open=True, unit="Nm"))
+        s(self, "fs_nm", check_range(o, "fs_nm", self.fs_nm, self.fc_nm, 1.9, unit="Nm (fs_nm >= fc_nm)"))
+        s(self, "vs_mm_s", check_range(o, "vs_mm_s", self.vs_mm_s, 0.0, 1e4, low_open=True, unit="mm/s"))
+        s(self, "delta", check_range(o, "delta", self.delta, 0.5, 2.0))
+        s(self, "viscous_nm_s_mm", check_range(o, "viscous_nm_s_mm", self.viscous_nm_s_mm, 0.0, 1.0))
+        s(self, "v_eps_mm_s", check_range(o, "v_eps_mm_s", self.v_eps_mm_s, 0.0, 100.0, low_open=True))
+
+    def _values(self) -> list[float]:
+        return [self.fc_nm, self.fs_nm, self.vs_mm_s, self.delta, self.viscous_nm_s_mm, self.v_eps_mm_s]
+
+    def scaled(self, force_scale: float = 1.0, stiffness_scale: float = 1.0) -> CoulombParams:
+        return CoulombParams(
+            self.fc_nm * force_scale,
+            self.fs_nm * force_scale,
+            self.vs_mm_s,
+            self.delta,
+            self.viscous_nm_s_mm,
+            self.v_eps_mm_s,
+        )
+
+    @property
+    def coulomb_nm(self) -> float:
+        return self.fc_nm
+
+
+@njit(cache=True)
+def static_force(p, v: float) -> float:
+    return stribeck_abs(v, p[FP0 + 1], p[FP0 + 2], p[FP0 + 3], p[FP0 + 4]) * math.tanh(v / p[FP0 + 6]) + p[FP0 + 5] * v
+
+
+@njit(cache=True)
+def tangent(s, p, v_pred: float, h: float):
+    dv = 1e-6 * (abs(v_pred) + p[FP0 + 6])
+    slope = (static_force(p, v_pred + dv) - static_force(p, v_pred - dv)) / (2.0 * dv)
+    if slope < 0.0:
+        slope = 0.0
+    return static_force(p, v_pred) - slope * v_pred, slope
+
+
+@njit(cache=True)
+def advance(s, p, dx: float, h: float) -> float:
+    v = dx / h
+    f = static_force(p, v)
+    s[FT0 + ST_FORCE], s[FT0 + ST_VEL] = f, v
+    return f

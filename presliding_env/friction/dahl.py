@@ -1,0 +1,85 @@
+"""Dahl model: Ḟ = σ·(ẋ − |ẋ|·F/Fc), integrated exactly over each displacement.
+
+Exact update for a step of displacement Δx (d = sgn Δx)::
+
+    F⁺ = d·Fc + (F − d·Fc)·exp(−σ·|Δx|/Fc)
+
+Rate independent: the force is a function of the path only. Also used for the small
+bearing friction on the motor side of the two-mass axis.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import ClassVar
+
+from numba import njit
+
+from .._validate import check_range
+from ..layout import FP0, FT0
+from .base import ST_FORCE, ST_VEL, FrictionParams
+from .stribeck import sign
+
+
+@dataclass(frozen=True)
+class DahlParams(FrictionParams):
+    """Dahl parameters.
+
+    ===========  =====  =======  =====================================
+    field        unit   default  meaning / allowed range
+    ===========  =====  =======  =====================================
+    fc_nm        Nm     0.05     Coulomb level, (0, 1.9]
+    sigma_nm_mm  Nm/mm  20.0     rest stiffness ∂F/∂x at F = 0, (0, 1e5]
+    ===========  =====  =======  =====================================
+    """
+
+    name: ClassVar[str] = "dahl"
+    model_id: ClassVar[int] = 2
+    fc_nm: float = 0.05
+    sigma_nm_mm: float = 20.0
+
+    def __post_init__(self) -> None:
+        o = type(self).__name__
+        object.__setattr__(self, "fc_nm", check_range(o, "fc_nm", self.fc_nm, 0.0, 1.9, low_open=True, unit="Nm"))
+        object.__setattr__(
+            self, "sigma_nm_mm", check_range(o, "sigma_nm_mm", self.sigma_nm_mm, 0.0, 1e5, low_open=True, unit="Nm/mm")
+        )
+
+    def _values(self) -> list[float]:
+        return [self.fc_nm, self.sigma_nm_mm]
+
+    def scaled(self, force_scale: float = 1.0, stiffness_scale: float = 1.0) -> DahlParams:
+        return DahlParams(self.fc_nm * force_scale, self.sigma_nm_mm * stiffness_scale)
+
+    @property
+    def coulomb_nm(self) -> float:
+        return self.fc_nm
+
+
+@njit(cache=True)
+def dahl_update(f: float, dx: float, fc: float, sigma: float) -> float:
+    """Exact Dahl update of force f over displacement dx."""
+    if dx == 0.0:
+        return f
+    d = 1.0 if dx > 0.0 else -1.0
+    return d * fc + (f - d * fc) * math.exp(-sigma * abs(dx) / fc)
+
+
+@njit(cache=True)
+def dahl_slope(f: float, d: float, fc: float, sigma: float) -> float:
+    """∂F/∂x for motion in direction d."""
+    s = sigma * (1.0 - d * f / fc)
+    return s if s > 0.0 else 0.0
+
+
+@njit(cache=True)
+def tangent(s, p, v_pred: float, h: float):
+    return s[FT0 + ST_FORCE], h * dahl_slope(s[FT0 + ST_FORCE], sign(v_pred), p[FP0 + 1], p[FP0 + 2])
+
+
+@njit(cache=True)
+def advance(s, p, dx: float, h: float) -> float:
+    f = dahl_update(s[FT0 + ST_FORCE], dx, p[FP0 + 1], p[FP0 + 2])
+    s[FT0 + ST_FORCE], s[FT0 + ST_VEL] = f, dx / h
+    return f

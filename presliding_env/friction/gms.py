@@ -1,0 +1,162 @@
+"""Generalized Maxwell-slip (Al-Bender, Lampaert, Swevers, IEEE TAC 2005).
+
+N elastoplastic elements in parallel, F = Σ Fi:
+
+* stick:  Ḟi = ki·v, until |Fi| reaches αi·|S(v)|;
+* slip:   Ḟi = (C/|S(v)|)·(αi·S(v) − Fi), i.e. Fi relaxes toward αi·S(v) (the attractor
+  carries sgn(v)); an element returns to stick when the velocity reverses.
+
+Virgin curve F(x) = Σ min(ki·x, αi·Fs) (piecewise linear): the elements give the model its
+nonlocal (nested-loop, wiping-out) memory.  Slip relaxation is integrated exactly over each
+step; the stick-to-slip switch clips the element at its threshold.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+from numba import njit
+
+from .._validate import check_range
+from ..layout import FP0, FT0
+from .base import ST_FORCE, ST_VEL, FrictionParams
+from .stribeck import sign, stribeck, stribeck_abs
+
+MAX_ELEMENTS = 16
+
+
+@dataclass(frozen=True)
+class GMSParams(FrictionParams):
+    """GMS parameters.
+
+    ===============  =======  ==========================  ==========================================
+    field            unit     default                     meaning / allowed range
+    ===============  =======  ==========================  ==========================================
+    fc_nm            Nm       0.05                        Coulomb level, (0, 1.9]
+    fs_nm            Nm       0.065                       static level, [fc_nm, 1.9]
+    vs_mm_s          mm/s     2.0                         Stribeck velocity, (0, 1e4]
+    delta            –        1.0                         Stribeck exponent, [0.5, 2]
+    c_nm_s           Nm/s     50.0                        slip attraction rate C, (0, 1e6]
+    alpha            –        (0.4, 0.3, 0.2, 0.1)        element weights, each > 0, sum 1, 4–16 of them
+    breakaway_mm     mm       (0.001, 0.003, 0.008, 0.02) element breakaway displacement αi·Fs/ki, > 0
+    ===============  =======  ==========================  ==========================================
+
+    Element stiffness ki = αi·Fs/breakaway_i [Nm/mm]; total presliding stiffness Σ ki.
+    """
+
+    name: ClassVar[str] = "gms"
+    model_id: ClassVar[int] = 5
+    fc_nm: float = 0.05
+    fs_nm: float = 0.065
+    vs_mm_s: float = 2.0
+    delta: float = 1.0
+    c_nm_s: float = 50.0
+    alpha: tuple[float, ...] = (0.4, 0.3, 0.2, 0.1)
+    breakaway_mm: tuple[float, ...] = (0.001, 0.003, 0.008, 0.02)
+
+    def __post_init__(self) -> None:
+        o = type(self).__name__
+        s = object.__setattr__
+        s(self, "fc_nm", check_range(o, "fc_nm", self.fc_nm, 0.0, 1.9, low_open=True, unit="Nm"))
+        s(self, "fs_nm", check_range(o, "fs_nm", self.fs_nm, self.fc_nm, 1.9, unit="Nm (fs_nm >= fc_nm)"))
+        s(self, "vs_mm_s", check_range(o, "vs_mm_s", self.vs_mm_s, 0.0, 1e4, low_open=True, unit="mm/s"))
+        s(self, "delta", check_range(o, "delta", self.delta, 0.5, 2.0))
+        s(self, "c_nm_s", check_range(o, "c_nm_s", self.c_nm_s, 0.0, 1e6, low_open=True, unit="Nm/s"))
+        alpha = tuple(check_range(o, f"alpha[{i}]", a, 0.0, 1.0, low_open=True) for i, a in enumerate(self.alpha))
+        brk = tuple(
+            check_range(o, f"breakaway_mm[{i}]", b, 0.0, 10.0, low_open=True, unit="mm")
+            for i, b in enumerate(self.breakaway_mm)
+        )
+        if not 4 <= len(alpha) <= MAX_ELEMENTS:
+            raise ValueError(f"{o}.alpha has {len(alpha)} elements; allowed 4..{MAX_ELEMENTS}")
+        if len(brk) != len(alpha):
+            raise ValueError(f"{o}.breakaway_mm has {len(brk)} entries; it must match alpha ({len(alpha)})")
+        if abs(sum(alpha) - 1.0) > 1e-9:
+            raise ValueError(f"{o}.alpha sums to {sum(alpha):.6g}; the weights must sum to 1")
+        s(self, "alpha", alpha)
+        s(self, "breakaway_mm", brk)
+
+    @property
+    def stiffness_nm_mm(self) -> tuple[float, ...]:
+        """Element stiffnesses ki = αi·Fs/breakaway_i [Nm/mm]."""
+        return tuple(a * self.fs_nm / b for a, b in zip(self.alpha, self.breakaway_mm, strict=True))
+
+    def _values(self) -> list[float]:
+        n = len(self.alpha)
+        k = np.zeros(MAX_ELEMENTS)
+        a = np.zeros(MAX_ELEMENTS)
+        k[:n] = self.stiffness_nm_mm
+        a[:n] = self.alpha
+        return [float(n), self.fc_nm, self.fs_nm, self.vs_mm_s, self.delta, self.c_nm_s, *k, *a]
+
+    def scaled(self, force_scale: float = 1.0, stiffness_scale: float = 1.0) -> GMSParams:
+        # stiffer elements break away sooner at the same force
+        return GMSParams(
+            self.fc_nm * force_scale,
+            self.fs_nm * force_scale,
+            self.vs_mm_s,
+            self.delta,
+            self.c_nm_s * force_scale,
+            self.alpha,
+            tuple(b * force_scale / stiffness_scale for b in self.breakaway_mm),
+        )
+
+    @property
+    def coulomb_nm(self) -> float:
+        return self.fc_nm
+
+
+# params: [id, n, fc, fs, vs, delta, C, k_0..k_15, alpha_0..alpha_15]
+P_K0 = 7
+P_A0 = P_K0 + MAX_ELEMENTS
+# state: [F, v, (unused), F_0..F_15, mode_0..mode_15]; mode 0 = stick, ±1 = slipping that way
+S_F0 = 3
+S_M0 = S_F0 + MAX_ELEMENTS
+
+
+@njit(cache=True)
+def tangent(s, p, v_pred: float, h: float):
+    n = int(p[FP0 + 1])
+    d = sign(v_pred)
+    k_stick = 0.0
+    for i in range(n):
+        mode = s[FT0 + S_M0 + i]
+        if mode == 0.0 or mode != d:
+            k_stick += p[FP0 + P_K0 + i]
+    return s[FT0 + ST_FORCE], h * k_stick
+
+
+@njit(cache=True)
+def advance(s, p, dx: float, h: float) -> float:
+    n = int(p[FP0 + 1])
+    v = dx / h
+    if dx == 0.0:
+        s[FT0 + ST_VEL] = 0.0
+        return s[FT0 + ST_FORCE]
+    d = 1.0 if dx > 0.0 else -1.0
+    s_v = stribeck(v, p[FP0 + 2], p[FP0 + 3], p[FP0 + 4], p[FP0 + 5])
+    s_abs = stribeck_abs(v, p[FP0 + 2], p[FP0 + 3], p[FP0 + 4], p[FP0 + 5])
+    decay = math.exp(-p[FP0 + 6] * h / s_abs)
+    total = 0.0
+    for i in range(n):
+        fi = s[FT0 + S_F0 + i]
+        mode = s[FT0 + S_M0 + i]
+        alpha = p[FP0 + P_A0 + i]
+        if mode == d:  # keeps slipping the same way
+            fi = alpha * s_v + (fi - alpha * s_v) * decay
+        else:  # sticking, or reversed out of slip
+            fi = fi + p[FP0 + P_K0 + i] * dx
+            limit = alpha * s_abs
+            if abs(fi) >= limit:
+                fi = d * limit
+                mode = d
+            else:
+                mode = 0.0
+        s[FT0 + S_F0 + i] = fi
+        s[FT0 + S_M0 + i] = mode
+        total += fi
+    s[FT0 + ST_FORCE], s[FT0 + ST_VEL] = total, v
+    return total

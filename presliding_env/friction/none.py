@@ -1,0 +1,33 @@
+"""No friction (the linear reference case)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+from numba import njit
+
+from ..layout import FP0, FT0
+from .base import ST_FORCE, ST_VEL, FrictionParams
+
+
+@dataclass(frozen=True)
+class NoFrictionParams(FrictionParams):
+    """No parameters."""
+
+    name: ClassVar[str] = "none"
+    model_id: ClassVar[int] = 0
+
+    def _values(self) -> list[float]:
+        return []
+
+
+@njit(cache=True)
+def tangent(s, p, v_pred: float, h: float):
+    return 0.0, 0.0
+
+
+@njit(cache=True)
+def advance(s, p, dx: float, h: float) -> float:
+    s[FT0 + ST_FORCE], s[FT0 + ST_VEL] = 0.0, dx / h
+    return 0.0

@@ -1,0 +1,210 @@
+"""Axis and sensor parameters: frozen, self-validating dataclasses packed for the kernels.
+
+Defaults model the seed's axis (Table 1) — see README "Default axis" for the derivation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from . import layout as L
+from ._validate import check_choice, check_int, check_range
+from .friction import FrictionParams, make_friction
+
+AXIS_KINDS = ("two-mass", "rigid")
+
+
+@dataclass(frozen=True)
+class AxisParams:
+    """Mechanics of the ball-screw axis, in motor-torque-equivalent units (mm, Nm, s).
+
+    =====================  =========  ========  ============================================
+    field                  unit       default   meaning / allowed range
+    =====================  =========  ========  ============================================
+    kind                   –          two-mass  "two-mass" (backlash, encoder on motor) or "rigid"
+    motor_inertia          Nm·s²/mm   1.5e-5    rotor + screw, (0, 1]
+    table_inertia          Nm·s²/mm   1.6e-5    table + payload (≈5 kg), (0, 1]
+    screw_stiffness_nm_mm  Nm/mm      200       axial nut/screw stiffness, (0, 1e5]
+    screw_damping          Nm·s/mm    4e-3      nut/screw damping (ζ≈0.05), [0, 1]
+    backlash_mm            mm         0.02      total dead zone in the nut, [0, 1]
+    table_viscous          Nm·s/mm    2e-5      viscous friction on the guides, [0, 1]
+    motor_viscous          Nm·s/mm    5e-6      viscous friction in the bearings, [0, 1]
+    bearing_friction_nm    Nm         0.005     Dahl friction level in the motor bearings, [0, 1.9]
+    bearing_stiffness      Nm/mm      20        Dahl rest stiffness of the bearings, (0, 1e5]
+    torque_limit_nm        Nm         1.9       actuator saturation, (0, 100]
+    stroke_min_mm          mm         0         lower end stop
+    stroke_max_mm          mm         400       upper end stop, > stroke_min_mm
+    max_speed_mm_s         mm/s       1480      velocity reference limit, (0, 1e5]
+    control_period_s       s          5e-4      sampling time, [1e-5, 0.1]
+    substeps               –          20        plant sub-steps per control period, [1, 10000]
+    =====================  =========  ========  ============================================
+
+    For ``kind="rigid"`` the two inertias add up to one mass carrying both frictions and
+    the backlash and screw fields are ignored.
+    """
+
+    kind: str = "two-mass"
+    motor_inertia: float = 1.5e-5
+    table_inertia: float = 1.6e-5
+    screw_stiffness_nm_mm: float = 200.0
+    screw_damping: float = 4e-3
+    backlash_mm: float = 0.02
+    table_viscous: float = 2e-5
+    motor_viscous: float = 5e-6
+    bearing_friction_nm: float = 0.005
+    bearing_stiffness: float = 20.0
+    torque_limit_nm: float = 1.9
+    stroke_min_mm: float = 0.0
+    stroke_max_mm: float = 400.0
+    max_speed_mm_s: float = 1480.0
+    control_period_s: float = 5e-4
+    substeps: int = 20
+
+    def __post_init__(self) -> None:
+        o = "AxisParams"
+        s = object.__setattr__
+        check_choice(o, "kind", self.kind, AXIS_KINDS)
+        s(self, "motor_inertia", check_range(o, "motor_inertia", self.motor_inertia, 0, 1, low_open=True))
+        s(self, "table_inertia", check_range(o, "table_inertia", self.table_inertia, 0, 1, low_open=True))
+        s(
+            self,
+            "screw_stiffness_nm_mm",
+            check_range(o, "screw_stiffness_nm_mm", self.screw_stiffness_nm_mm, 0, 1e5, low_open=True),
+        )
+        s(self, "screw_damping", check_range(o, "screw_damping", self.screw_damping, 0, 1))
+        s(self, "backlash_mm", check_range(o, "backlash_mm", self.backlash_mm, 0, 1, unit="mm"))
+        s(self, "table_viscous", check_range(o, "table_viscous", self.table_viscous, 0, 1))
+        s(self, "motor_viscous", check_range(o, "motor_viscous", self.motor_viscous, 0, 1))
+        s(self, "bearing_friction_nm", check_range(o, "bearing_friction_nm", self.bearing_friction_nm, 0, 1.9))
+        s(
+            self,
+            "bearing_stiffness",
+            check_range(o, "bearing_stiffness", self.bearing_stiffness, 0, 1e5, low_open=True),
+        )
+        s(self, "torque_limit_nm", check_range(o, "torque_limit_nm", self.torque_limit_nm, 0, 100, low_open=True))
+        s(self, "stroke_min_mm", check_range(o, "stroke_min_mm", self.stroke_min_mm, -1e4, 1e4))
+        s(
+            self,
+            "stroke_max_mm",
+            check_range(o, "stroke_max_mm", self.stroke_max_mm, self.stroke_min_mm, 1e4, low_open=True),
+        )
+        s(self, "max_speed_mm_s", check_range(o, "max_speed_mm_s", self.max_speed_mm_s, 0, 1e5, low_open=True))
+        s(self, "control_period_s", check_range(o, "control_period_s", self.control_period_s, 1e-5, 0.1, unit="s"))
+        s(self, "substeps", check_int(o, "substeps", self.substeps, 1, 10000))
+
+    @property
+    def total_inertia(self) -> float:
+        return self.motor_inertia + self.table_inertia
+
+    def replace(self, **changes: Any) -> AxisParams:
+        return replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    def pack_into(self, p: np.ndarray) -> None:
+        p[L.AXIS_KIND] = L.AXIS_TWO_MASS if self.kind == "two-mass" else L.AXIS_RIGID
+        p[L.M_MOTOR] = self.motor_inertia
+        p[L.M_TABLE] = self.table_inertia
+        p[L.K_SCREW] = self.screw_stiffness_nm_mm
+        p[L.C_SCREW] = self.screw_damping
+        p[L.BACKLASH] = self.backlash_mm
+        p[L.VISC_T] = self.table_viscous
+        p[L.VISC_M] = self.motor_viscous
+        p[L.FB_FC] = self.bearing_friction_nm
+        p[L.FB_SIGMA] = self.bearing_stiffness
+        p[L.U_MAX] = self.torque_limit_nm
+        p[L.X_MIN] = self.stroke_min_mm
+        p[L.X_MAX] = self.stroke_max_mm
+        p[L.V_MAX] = self.max_speed_mm_s
+        p[L.TS] = self.control_period_s
+        p[L.N_SUB] = float(self.substeps)
+
+
+@dataclass(frozen=True)
+class SensorParams:
+    """What the drive measures.
+
+    ========================  =====  =======  ===========================================
+    field                     unit   default  meaning / allowed range
+    ========================  =====  =======  ===========================================
+    encoder_counts_per_rev    –      65536    16-bit motor encoder, [1, 2^31]
+    lead_mm                   mm     20       ball-screw lead, (0, 1000]
+    quantize                  –      True     round the motor position to encoder counts
+    velocity_filter_s         s      0        first-order filter on the difference velocity, [0, 1]
+    delay_steps               –      0        computation delay, 0 or 1 control period
+    noise_std_mm              mm     0        Gaussian position noise before quantization, [0, 1]
+    ========================  =====  =======  ===========================================
+
+    Resolution = lead_mm / encoder_counts_per_rev ≈ 0.305 µm by default.
+    """
+
+    encoder_counts_per_rev: int = 65536
+    lead_mm: float = 20.0
+    quantize: bool = True
+    velocity_filter_s: float = 0.0
+    delay_steps: int = 0
+    noise_std_mm: float = 0.0
+
+    def __post_init__(self) -> None:
+        o = "SensorParams"
+        s = object.__setattr__
+        s(self, "encoder_counts_per_rev", check_int(o, "encoder_counts_per_rev", self.encoder_counts_per_rev, 1, 2**31))
+        s(self, "lead_mm", check_range(o, "lead_mm", self.lead_mm, 0, 1000, low_open=True, unit="mm"))
+        if not isinstance(self.quantize, bool | np.bool_):
+            raise ValueError(f"SensorParams.quantize must be True or False, got {self.quantize!r}")
+        s(self, "velocity_filter_s", check_range(o, "velocity_filter_s", self.velocity_filter_s, 0, 1, unit="s"))
+        s(self, "delay_steps", check_int(o, "delay_steps", self.delay_steps, 0, 1))
+        s(self, "noise_std_mm", check_range(o, "noise_std_mm", self.noise_std_mm, 0, 1, unit="mm"))
+
+    @property
+    def resolution_mm(self) -> float:
+        return self.lead_mm / self.encoder_counts_per_rev
+
+    def replace(self, **changes: Any) -> SensorParams:
+        return replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    def pack_into(self, p: np.ndarray) -> None:
+        p[L.ENC_RES] = self.resolution_mm if self.quantize else 0.0
+        p[L.VEL_TAU] = self.velocity_filter_s
+        p[L.DELAY] = float(self.delay_steps)
+        p[L.NOISE_STD] = self.noise_std_mm
+
+
+def pack_friction_into(p: np.ndarray, friction: FrictionParams) -> None:
+    block = friction.pack()
+    if block.size > L.N_FRICTION_PARAMS:  # pragma: no cover - guarded by the models' own limits
+        raise ValueError(f"friction parameter block too large ({block.size} > {L.N_FRICTION_PARAMS})")
+    p[L.FP0 : L.FP0 + L.N_FRICTION_PARAMS] = 0.0
+    p[L.FP0 : L.FP0 + block.size] = block
+
+
+def build_params(
+    axis: AxisParams | None = None,
+    friction: FrictionParams | str | dict[str, Any] | None = "2sep",
+    sensors: SensorParams | None = None,
+    controller: Any = None,
+) -> np.ndarray:
+    """Pack everything fixed during an episode into one float64 parameter array."""
+    p = np.zeros(L.N_PARAMS, dtype=np.float64)
+    (axis or AxisParams()).pack_into(p)
+    (sensors or SensorParams()).pack_into(p)
+    pack_friction_into(p, make_friction(friction))
+    if controller is not None:
+        controller.pack_into(p)
+    return p
+
+
+def initial_state(params: np.ndarray, position_mm: float) -> np.ndarray:
+    """State at rest at ``position_mm``: virgin friction, nut centred in its backlash."""
+    pos = check_range("initial_state", "position_mm", position_mm, params[L.X_MIN], params[L.X_MAX], unit="mm")
+    s = np.zeros(L.N_STATE, dtype=np.float64)
+    s[L.X_M] = pos
+    s[L.X_T] = pos
+    return s

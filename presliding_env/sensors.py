@@ -1,0 +1,40 @@
+"""Encoder reading: noise, quantization to counts, difference velocity with optional filter."""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from . import layout as L
+
+
+@njit(cache=True)
+def quantize(x: float, resolution: float) -> float:
+    """Round x to the nearest multiple of resolution (no-op for resolution <= 0)."""
+    if resolution <= 0.0:
+        return x
+    return math.floor(x / resolution + 0.5) * resolution
+
+
+@njit(cache=True)
+def sensor_read(s, p, noise: float) -> None:
+    """Sample the motor encoder; ``noise`` is a standard-normal draw scaled by NOISE_STD."""
+    ts = p[L.TS]
+    x = quantize(s[L.X_M] + p[L.NOISE_STD] * noise, p[L.ENC_RES])
+    if s[L.SENSOR_READY] == 0.0:
+        s[L.X_MEAS_PREV] = x
+        s[L.V_MEAS] = 0.0
+        s[L.V_MEAS_PREV] = 0.0
+        s[L.SENSOR_READY] = 1.0
+    else:
+        s[L.X_MEAS_PREV] = s[L.X_MEAS]
+        s[L.V_MEAS_PREV] = s[L.V_MEAS]
+    s[L.X_MEAS] = x
+    v_raw = (x - s[L.X_MEAS_PREV]) / ts
+    tau = p[L.VEL_TAU]
+    if tau > 0.0:
+        alpha = ts / (tau + ts)
+        s[L.V_MEAS] = s[L.V_MEAS_PREV] + alpha * (v_raw - s[L.V_MEAS_PREV])
+    else:
+        s[L.V_MEAS] = v_raw

@@ -1,0 +1,212 @@
+"""Whole closed-loop episodes in numba: one (``simulate``) and a batch (``simulate_batch``).
+
+Both loop over :func:`presliding_env.loop.closed_loop_step` — the same kernel the
+environments call — and record one row per control step (columns ``REC_*``), every signal
+taken at the sampling instant t_k except the applied torque, which acts over [t_k, t_k+1).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numba import njit, prange
+
+from . import layout as L
+from .control import Controller, make_controller
+from .friction import FrictionParams
+from .loop import closed_loop_step
+from .params import AxisParams, SensorParams, build_params, initial_state
+from .references import Reference
+
+REC_T, REC_X_REF, REC_X_MEAS, REC_V_MEAS, REC_X_MOTOR, REC_X_TABLE, REC_V_TABLE = range(7)
+REC_U_BASE, REC_U, REC_FRICTION, REC_FHAT, REC_V_CMD, REC_END_STOP = range(7, 13)
+N_REC = 13
+
+
+@njit(cache=True)
+def _record(s, rec, k: int, x_ref: float) -> None:
+    rec[k, REC_T] = s[L.TIME]
+    rec[k, REC_X_REF] = x_ref
+    rec[k, REC_X_MOTOR] = s[L.X_M]
+    rec[k, REC_X_TABLE] = s[L.X_T]
+    rec[k, REC_V_TABLE] = s[L.V_T]
+    rec[k, REC_FRICTION] = s[L.FRICTION_NM]
+    rec[k, REC_END_STOP] = s[L.END_STOP]
+
+
+@njit(cache=True)
+def run_episode(s, p, x_ref, u_residual, noise, rec) -> None:
+    """Run len(x_ref) control steps from state s (modified in place) into rec[n, N_REC]."""
+    for k in range(x_ref.size):
+        _record(s, rec, k, x_ref[k])
+        u = closed_loop_step(s, p, x_ref[k], u_residual[k], noise[k])
+        rec[k, REC_X_MEAS] = s[L.X_MEAS]
+        rec[k, REC_V_MEAS] = s[L.V_MEAS]
+        rec[k, REC_U_BASE] = s[L.U_BASE]
+        rec[k, REC_U] = u
+        rec[k, REC_FHAT] = s[L.FO_FHAT]
+        rec[k, REC_V_CMD] = s[L.V_CMD]
+
+
+@njit(cache=True, parallel=True)
+def run_episode_batch(states, params, x_ref, u_residual, noise, rec) -> None:
+    """Batched :func:`run_episode` over rows (prange): states[b], params[b], x_ref[b], …"""
+    for b in prange(states.shape[0]):
+        run_episode(states[b], params[b], x_ref[b], u_residual[b], noise[b], rec[b])
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """Recorded episode; arrays indexed by control step."""
+
+    data: np.ndarray
+    reference: Reference
+    params: np.ndarray
+    final_state: np.ndarray
+
+    def column(self, index: int) -> np.ndarray:
+        return self.data[:, index]
+
+    @property
+    def t(self) -> np.ndarray:
+        return self.data[:, REC_T]
+
+    @property
+    def x_ref_mm(self) -> np.ndarray:
+        return self.data[:, REC_X_REF]
+
+    @property
+    def x_meas_mm(self) -> np.ndarray:
+        return self.data[:, REC_X_MEAS]
+
+    @property
+    def x_table_mm(self) -> np.ndarray:
+        return self.data[:, REC_X_TABLE]
+
+    @property
+    def x_motor_mm(self) -> np.ndarray:
+        return self.data[:, REC_X_MOTOR]
+
+    @property
+    def error_mm(self) -> np.ndarray:
+        """Measured position error x_ref − x̂ at each sampling instant."""
+        return self.data[:, REC_X_REF] - self.data[:, REC_X_MEAS]
+
+    @property
+    def table_error_mm(self) -> np.ndarray:
+        return self.data[:, REC_X_REF] - self.data[:, REC_X_TABLE]
+
+    @property
+    def torque_nm(self) -> np.ndarray:
+        return self.data[:, REC_U]
+
+    @property
+    def friction_nm(self) -> np.ndarray:
+        return self.data[:, REC_FRICTION]
+
+    @property
+    def end_stop_hit(self) -> bool:
+        return bool(self.final_state[L.END_STOP] != 0.0)
+
+
+def _residual_array(residual: Any, n: int) -> np.ndarray:
+    if residual is None:
+        return np.zeros(n)
+    r = np.asarray(residual, dtype=np.float64)
+    if r.shape != (n,):
+        raise ValueError(f"residual_nm must have shape ({n},) (one torque per control step), got {r.shape}")
+    if not np.all(np.isfinite(r)):
+        raise ValueError("residual_nm contains NaN or infinite values; every torque must be finite")
+    return r
+
+
+def prepare(
+    reference: Reference,
+    controller: str | Controller | None = "p-pi",
+    axis: AxisParams | None = None,
+    friction: FrictionParams | str | dict[str, Any] | None = "2sep",
+    sensors: SensorParams | None = None,
+    initial_position_mm: float | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """(state, params) arrays for an episode, checking the reference against the axis."""
+    axis = axis or AxisParams()
+    if abs(reference.dt - axis.control_period_s) > 1e-12:
+        raise ValueError(
+            f"reference.dt={reference.dt:g} s differs from axis.control_period_s={axis.control_period_s:g} s"
+        )
+    if not np.all(np.isfinite(reference.x_ref_mm)):
+        raise ValueError("reference.x_ref_mm contains NaN or infinite values")
+    p = build_params(axis, friction, sensors, make_controller(controller))
+    x0 = reference.start_mm if initial_position_mm is None else initial_position_mm
+    return initial_state(p, x0), p
+
+
+def simulate(
+    reference: Reference,
+    controller: str | Controller | None = "p-pi",
+    axis: AxisParams | None = None,
+    friction: FrictionParams | str | dict[str, Any] | None = "2sep",
+    sensors: SensorParams | None = None,
+    residual_nm: Any = None,
+    seed: int | np.random.Generator | None = None,
+    initial_position_mm: float | None = None,
+) -> Trajectory:
+    """Simulate a closed-loop episode entirely in numba.
+
+    Parameters
+    ----------
+    reference : Reference from :mod:`presliding_env.references`.
+    controller : "p-pi", "pi-pi", "p-pi-fffo", "none" or a Controller instance.
+    axis, friction, sensors : plant, friction model (name, params or dict) and sensor options.
+    residual_nm : optional torque added to the controller output, one value per step [Nm].
+    seed : seeds the encoder-noise stream (used only when ``sensors.noise_std_mm > 0``).
+    """
+    s, p = prepare(reference, controller, axis, friction, sensors, initial_position_mm)
+    n = reference.n_steps
+    rng = np.random.default_rng(seed)
+    noise = rng.standard_normal(n) if p[L.NOISE_STD] > 0 else np.zeros(n)
+    rec = np.empty((n, N_REC))
+    run_episode(s, p, reference.x_ref_mm, _residual_array(residual_nm, n), noise, rec)
+    return Trajectory(rec, reference, p, s)
+
+
+def simulate_batch(
+    references: list[Reference],
+    controllers: list[Any] | Any = "p-pi",
+    axes: list[AxisParams | None] | AxisParams | None = None,
+    frictions: list[Any] | Any = "2sep",
+    sensors: list[SensorParams | None] | SensorParams | None = None,
+    seed: int | None = None,
+) -> list[Trajectory]:
+    """Simulate many episodes in parallel (numba prange over rows).
+
+    Every argument may be a single value (shared) or a list with one entry per episode; the
+    references are padded to the longest by holding their last value (padding is dropped
+    from the returned trajectories).
+    """
+    nb = len(references)
+
+    def per(x: Any) -> list[Any]:
+        if isinstance(x, list):
+            if len(x) != nb:
+                raise ValueError(f"got {len(x)} entries for {nb} references")
+            return x
+        return [x] * nb
+
+    ctrl, ax, fr, se = per(controllers), per(axes), per(frictions), per(sensors)
+    n_max = max(r.n_steps for r in references)
+    states = np.empty((nb, L.N_STATE))
+    params = np.empty((nb, L.N_PARAMS))
+    x_ref = np.empty((nb, n_max))
+    for b, ref in enumerate(references):
+        states[b], params[b] = prepare(ref, ctrl[b], ax[b], fr[b], se[b])
+        x_ref[b, : ref.n_steps] = ref.x_ref_mm
+        x_ref[b, ref.n_steps :] = ref.x_ref_mm[-1]
+    rng = np.random.default_rng(seed)
+    noise = rng.standard_normal((nb, n_max))
+    noise[params[:, L.NOISE_STD] <= 0] = 0.0
+    rec = np.empty((nb, n_max, N_REC))
+    run_episode_batch(states, params, x_ref, np.zeros((nb, n_max)), noise, rec)
+    return [Trajectory(rec[b, : ref.n_steps], ref, params[b], states[b]) for b, ref in enumerate(references)]
