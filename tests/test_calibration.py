@@ -1,0 +1,62 @@
+"""The default axis reproduces the seed's experimental signature (Sect. 5, Fig. 8)."""
+
+import numpy as np
+import pytest
+
+import presliding_env as pe
+from presliding_env.friction import TwoSEPParams
+
+
+def settling_time(tr, ref, band=0.01):
+    m = ref.moves[ref.measured[0]]
+    e = tr.error_mm[m.end_step : m.hold_end_step]
+    out = np.nonzero(np.abs(e) > band)[0]
+    if out.size and out[-1] == e.size - 1:
+        return np.inf
+    return (out[-1] + 1) * ref.dt if out.size else 0.0
+
+
+def overshoot(tr, ref):
+    m = ref.moves[ref.measured[0]]
+    e = tr.error_mm[m.end_step : m.hold_end_step] * np.sign(m.distance_mm)
+    return max(0.0, -e.min())
+
+
+@pytest.mark.parametrize("mismatch", [0.8, 1.2])
+@pytest.mark.parametrize("distance", [250.0, -75.0, 0.5])
+def test_fffo_settles_3x_sooner_than_ppi(distance, mismatch):
+    plant = TwoSEPParams()
+    nominal = TwoSEPParams(
+        fc_nm=plant.fc_nm * mismatch, fs_nm=plant.fs_nm * mismatch, vs_mm_s=plant.vs_mm_s, k_nm_mm=plant.k_nm_mm * mismatch
+    )
+    start = 50.0 if distance > 0 else 300.0
+    ref = pe.settling_move(distance, start_mm=start, hold_s=1.0)
+    ppi = pe.simulate(ref, "p-pi", friction=plant)
+    fffo = pe.simulate(ref, pe.PPIFFFO(nominal=nominal), friction=plant)
+    t_ppi, t_fffo = settling_time(ppi, ref), settling_time(fffo, ref)
+    assert t_fffo * 3 <= t_ppi
+    if mismatch < 1:  # the default nominal model (−20 %): "slightly more" overshoot
+        assert overshoot(fffo, ref) <= overshoot(ppi, ref) + 0.05
+    else:  # +20 %: over-compensation overshoots up to ~0.3 mm on long moves (README)
+        assert overshoot(fffo, ref) <= overshoot(ppi, ref) + 0.35
+
+
+def test_short_move_creep_is_friction():
+    """P-PI creeps on short moves because of friction: without it, it settles ≥ 5× faster."""
+    ref = pe.settling_move(0.5, hold_s=1.0)
+    t_fric = settling_time(pe.simulate(ref, "p-pi"), ref)
+    t_none = settling_time(pe.simulate(ref, "p-pi", friction="none"), ref)
+    assert t_none * 5 <= t_fric
+
+
+@pytest.mark.parametrize("distance", [0.5, 250.0])
+def test_without_friction_ppi_and_fffo_alike(distance):
+    ref = pe.settling_move(distance, start_mm=50.0, hold_s=1.0)
+    t_ppi = settling_time(pe.simulate(ref, "p-pi", friction="none"), ref)
+    t_fffo = settling_time(pe.simulate(ref, "p-pi-fffo", friction="none"), ref)
+    assert 1 / 1.5 <= t_fffo / t_ppi <= 1.5
+
+
+def test_pipi_no_better_than_ppi_in_presliding():
+    ref = pe.settling_move(0.05, hold_s=1.0, approach_mm=-0.5, settle_before_s=0.1)
+    assert settling_time(pe.simulate(ref, "pi-pi"), ref) >= 0.9 * settling_time(pe.simulate(ref, "p-pi"), ref)
