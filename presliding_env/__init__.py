@@ -47,3 +47,25 @@ __all__ = [
     "simulate",
     "simulate_batch",
 ]
+
+
+def _register() -> None:
+    from gymnasium.envs.registration import register, registry
+
+    specs = {
+        "PreslidingAxis-v0": ({"base_controller": "p-pi"}, 1400),
+        "PreslidingAxisFFFO-v0": ({"base_controller": "p-pi-fffo"}, 1400),
+        "PreslidingAxisTorque-v0": ({"base_controller": "none"}, 1400),
+        "PreslidingAxisProfile-v0": ({"task": "profile"}, 14000),
+    }
+    for env_id, (kwargs, steps) in specs.items():
+        if env_id not in registry:
+            register(
+                id=env_id,
+                entry_point="presliding_env.envs.axis_env:PreslidingAxisEnv",
+                kwargs=kwargs,
+                max_episode_steps=steps,
+            )
+
+
+_register()

@@ -1,0 +1,1 @@
+"""Benchmark and paper-reproduction CLI for the reference controllers (python -m baselines)."""

@@ -1,0 +1,100 @@
+"""python -m baselines {benchmark,reproduce} — see --help."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from presliding_env.benchmark import SUITES, evaluate, summarize
+
+from .report import format_table, plot_settling_vs_distance, write_csv, write_json
+
+CONTROLLERS = ("p-pi", "pi-pi", "p-pi-fffo")
+
+
+def parse_seeds(text: str) -> list[int]:
+    """'0-4' → [0..4]; '1,3,7' → [1, 3, 7]."""
+    try:
+        if "-" in text:
+            a, b = text.split("-", 1)
+            seeds = list(range(int(a), int(b) + 1))
+        else:
+            seeds = [int(x) for x in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--seeds {text!r}: use a range like 0-4 or a list like 0,2,5") from None
+    if not seeds or min(seeds) < 0:
+        raise argparse.ArgumentTypeError(f"--seeds {text!r}: need at least one seed ≥ 0")
+    return seeds
+
+
+def parse_controllers(text: str) -> list[str]:
+    names = [c.strip() for c in text.split(",") if c.strip()]
+    bad = [c for c in names if c not in CONTROLLERS]
+    if bad or not names:
+        raise argparse.ArgumentTypeError(f"--controllers: unknown {bad}; choose from {','.join(CONTROLLERS)}")
+    return names
+
+
+def progress_printer(label: str):
+    def show(done: int, total: int) -> None:
+        bar = "#" * int(30 * done / total)
+        print(f"\r{label} [{bar:<30}] {done}/{total}", end="" if done < total else "\n", file=sys.stderr, flush=True)
+
+    return show
+
+
+def cmd_benchmark(args: argparse.Namespace) -> int:
+    records = []
+    t0 = time.perf_counter()
+    for c in args.controllers:
+        records += evaluate(c, args.suite, args.seeds, progress=progress_printer(f"{c:>10}"), size=args.size)
+    summary = summarize(records)
+    print(format_table(summary, f"suite={args.suite} seeds={args.seeds[0]}..{args.seeds[-1]} ({time.perf_counter() - t0:.1f} s)"))
+    if args.json:
+        write_json(args.json, records, summary)
+    if args.csv:
+        write_csv(args.csv, records)
+    if args.plot:
+        plot_settling_vs_distance(args.plot, records, f"suite {args.suite}")
+    return 0
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    from .reproduce import reproduce
+
+    reproduce(args.out)
+    print(f"wrote figures and report.md to {args.out}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m baselines", description=__doc__)
+    sub = p.add_subparsers(dest="command", required=True)
+    b = sub.add_parser("benchmark", help="settling benchmark of the reference controllers")
+    b.add_argument("--suite", choices=SUITES, default="settle", help="scenario suite (default settle)")
+    b.add_argument("--controllers", type=parse_controllers, default=list(CONTROLLERS), help="comma list")
+    b.add_argument("--seeds", type=parse_seeds, default=[0], help="e.g. 0-4 or 0,3 (default 0)")
+    b.add_argument("--size", choices=("full", "reduced"), default="full", help="reduced: fewer distances")
+    b.add_argument("--json", type=Path, help="write records + summary as JSON")
+    b.add_argument("--csv", type=Path, help="write records as CSV")
+    b.add_argument("--plot", type=Path, help="write settling time vs distance PNG")
+    b.set_defaults(func=cmd_benchmark)
+    r = sub.add_parser("reproduce", help="the paper's figures (Figs 2-4, 8) and a markdown report")
+    r.add_argument("--out", type=Path, default=Path("reports"), help="output folder (default reports/)")
+    r.set_defaults(func=cmd_reproduce)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args))
+    except (ValueError, OSError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,67 @@
+"""Tables, files and plots for benchmark records (shared by ``benchmark`` and ``reproduce``)."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+
+def format_table(summary: list[dict[str, Any]], title: str = "") -> str:
+    """Plain-text table of a benchmark summary (settling times in ms)."""
+
+    def ms(x: float) -> str:
+        return "never" if not math.isfinite(x) else f"{1e3 * x:.1f}"
+
+    head = f"{'controller':<14}{'moves':>7}{'settled':>9}{'median ms':>11}{'p90 ms':>9}{'overshoot µm':>14}"
+    lines = ([title] if title else []) + [head, "-" * len(head)]
+    for s in summary:
+        lines.append(
+            f"{s['controller']:<14}{s['moves']:>7}{100 * s['fraction_settled']:>8.0f}%"
+            f"{ms(s['median_settling_time_s']):>11}{ms(s['p90_settling_time_s']):>9}"
+            f"{1e3 * s['median_overshoot_mm']:>14.1f}"
+        )
+    return "\n".join(lines)
+
+
+def write_json(path: Path, records: list[dict[str, Any]], summary: list[dict[str, Any]]) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps({"records": records, "summary": summary}, indent=1, default=float))
+
+
+def write_csv(path: Path, records: list[dict[str, Any]]) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(records[0]))
+        w.writeheader()
+        w.writerows(records)
+
+
+def plot_settling_vs_distance(path: Path, records: list[dict[str, Any]], title: str = "") -> None:
+    """Settling time against |move distance| per controller (never-settled drawn at the top)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    tmax = max([r["settling_time_s"] or 0 for r in records] + [0.01]) * 1.3
+    for c in dict.fromkeys(r["controller"] for r in records):
+        rs = [r for r in records if r["controller"] == c]
+        d = [abs(r["distance_mm"]) for r in rs]
+        t = [r["settling_time_s"] if r["settling_time_s"] is not None else tmax for r in rs]
+        ax.scatter(d, [1e3 * x for x in t], s=14, alpha=0.7, label=c)
+    ax.axhline(1e3 * tmax, color="0.6", lw=0.8, ls=":")
+    ax.text(0.011, 1e3 * tmax * 0.97, "never settled", va="top", fontsize=8, color="0.4")
+    ax.set_xscale("log")
+    ax.set_xlabel("|move distance| [mm]")
+    ax.set_ylabel("settling time into ±0.01 mm [ms]")
+    ax.set_title(title or "settling time vs move distance")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

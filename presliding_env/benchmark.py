@@ -1,0 +1,191 @@
+"""Benchmark suites and ``evaluate`` — one harness for reference controllers and agents.
+
+A suite is a named, versioned, seeded list of :class:`Scenario`; ``evaluate`` runs each
+scenario for each seed and returns records (DESIGN.md §6) plus a summary per controller.
+Reference controllers run as one numba batch (prange); anything with SB3's
+``predict(obs, state, episode_start, deterministic)`` runs step by step through the
+``PreslidingAxis-v0`` environment with the same axis, friction and reference.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .control import Controller, PPIFFFO, make_controller
+from .friction import FrictionParams, make_friction
+from .metrics import move_metrics
+from .params import AxisParams, SensorParams
+from .references import Reference, paper_profile, settling_move
+from .simulate import Trajectory, simulate_batch
+
+SUITE_VERSION = "1"
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One scored run: a reference, the plant (axis, friction, sensors) and its name."""
+
+    name: str
+    reference: Reference
+    axis: AxisParams = field(default_factory=AxisParams)
+    friction: FrictionParams = field(default_factory=lambda: make_friction("2sep"))
+    sensors: SensorParams = field(default_factory=SensorParams)
+    tags: tuple[str, ...] = ()
+
+
+def _settle_moves(rng: np.random.Generator, n_distances: int) -> list[tuple[str, Reference]]:
+    distances = np.geomspace(0.01, 200.0, n_distances)
+    out = []
+    for d in distances:
+        for sign in (1.0, -1.0):
+            for approach in ("same", "reverse", "rest"):
+                start = float(rng.uniform(60.0 + max(0, -sign * d), 340.0 - max(0, sign * d)))
+                a = {"same": sign * 1.0, "reverse": -sign * 1.0, "rest": 0.0}[approach]
+                ref = settling_move(sign * d, start, hold_s=0.6, settle_before_s=0.1 if a else 0.0, approach_mm=a)
+                out.append((f"settle/{sign * d:+.4g}mm/{approach}", ref))
+    return out
+
+
+def make_suite(name: str, seed: int = 0, size: str = "full") -> list[Scenario]:
+    """Scenarios of suite ``name`` ("paper", "settle", "robust"); ``size="reduced"`` for tests.
+
+    ``settle``: 18 log-spaced distances 0.01–200 mm (6 reduced) × both directions × three
+    approach histories (same direction, reversed, from rest) = 108 moves.
+    ``robust``: the settle moves under plant/model mismatch — friction ×0.7/×1.3, inertia
+    ×0.8/×1.2, backlash 0–40 µm, encoder noise, and GMS / LuGre plants.
+    ``paper``: the Fig. 8 style profile, both of its close-ups (250 mm, 75 mm) scored.
+    """
+    rng = np.random.default_rng(seed)
+    n = 18 if size == "full" else 6
+    if name == "paper":
+        ref = paper_profile()
+        return [Scenario("paper/fig8", ref)]
+    if name == "settle":
+        return [Scenario(nm, ref, tags=("settle",)) for nm, ref in _settle_moves(rng, n)]
+    if name == "robust":
+        base = _settle_moves(rng, max(4, n // 3))
+        out = []
+        for nm, ref in base:
+            f_scale = float(rng.choice([0.7, 1.3]))
+            m_scale = float(rng.choice([0.8, 1.2]))
+            backlash = float(rng.uniform(0.0, 0.04))
+            model = str(rng.choice(["2sep", "2sep", "gms", "lugre"]))
+            fr = make_friction(model).scaled(force_scale=f_scale, stiffness_scale=f_scale)
+            ax = AxisParams(
+                motor_inertia=1.5e-5 * m_scale, table_inertia=1.6e-5 * m_scale, backlash_mm=backlash
+            )
+            se = SensorParams(noise_std_mm=float(rng.uniform(0.0, 3e-4)))
+            tag = f"{model}/F×{f_scale}/m×{m_scale}/b={backlash * 1e3:.0f}µm"
+            out.append(Scenario(f"robust/{nm.split('/', 1)[1]}/{tag}", ref, ax, fr, se, ("robust", model)))
+        return out
+    raise ValueError(f"suite={name!r} is unknown; choose one of 'paper', 'settle', 'robust'")
+
+
+SUITES = ("paper", "settle", "robust")
+
+
+def _records_from_trajectory(
+    controller_name: str, scenario: Scenario, seed: int, tr: Trajectory
+) -> list[dict[str, Any]]:
+    ref = scenario.reference
+    out = []
+    for j in ref.measured:
+        m = ref.moves[j]
+        sl = slice(m.end_step, m.hold_end_step)
+        met = move_metrics(tr.error_mm[sl], tr.table_error_mm[sl], tr.torque_nm[sl], ref.dt, m.distance_mm)
+        out.append(
+            {
+                "controller": controller_name,
+                "scenario": scenario.name if len(ref.measured) == 1 else f"{scenario.name}/move{j}@{m.target_mm:g}mm",
+                "seed": seed,
+                "distance_mm": m.distance_mm,
+                "end_stop_hit": tr.end_stop_hit,
+                **met.to_dict(),
+            }
+        )
+    return out
+
+
+def _controller_name(c: Any) -> str:
+    if isinstance(c, Controller):
+        return c.name
+    return getattr(c, "name", type(c).__name__)
+
+
+def evaluate(
+    policy_or_controller: Any,
+    suite: str | Sequence[Scenario] = "settle",
+    seeds: Iterable[int] = (0,),
+    n_workers: int | None = None,
+    name: str | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    size: str = "full",
+) -> list[dict[str, Any]]:
+    """Run a suite; returns one record per scored move and seed (DESIGN.md §6).
+
+    ``policy_or_controller``: a controller name/instance (runs in one numba batch, with
+    ``n_workers`` numba threads if given) or an object with ``predict()`` (runs through the
+    environment).  The seed selects the scenario draw and the noise stream.
+    """
+    records: list[dict[str, Any]] = []
+    seeds = list(seeds)
+    is_policy = hasattr(policy_or_controller, "predict") and not isinstance(policy_or_controller, (str, Controller))
+    cname = name or (_controller_name(policy_or_controller) if not isinstance(policy_or_controller, str) else policy_or_controller)
+    if n_workers is not None:
+        import numba
+
+        numba.set_num_threads(max(1, min(n_workers, numba.config.NUMBA_NUM_THREADS)))
+    for i, seed in enumerate(seeds):
+        scenarios = make_suite(suite, seed, size) if isinstance(suite, str) else list(suite)
+        if is_policy:
+            from .envs.rollout import rollout_policy
+
+            for sc in scenarios:
+                tr = rollout_policy(policy_or_controller, sc, seed)
+                records += _records_from_trajectory(cname, sc, seed, tr)
+        else:
+            ctrl = make_controller(policy_or_controller)
+            trs = simulate_batch(
+                [sc.reference for sc in scenarios],
+                ctrl,
+                [sc.axis for sc in scenarios],
+                [sc.friction for sc in scenarios],
+                [sc.sensors for sc in scenarios],
+                seed=seed,
+            )
+            for sc, tr in zip(scenarios, trs, strict=True):
+                records += _records_from_trajectory(cname, sc, seed, tr)
+        if progress:
+            progress(i + 1, len(seeds))
+    return records
+
+
+def summarize(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Per controller: moves, fraction settled, median / p90 settling time (unsettled count
+    as +inf), median overshoot, median IAE."""
+    out = []
+    for c in dict.fromkeys(r["controller"] for r in records):
+        rs = [r for r in records if r["controller"] == c]
+        ts = np.array([np.inf if r["settling_time_s"] is None else r["settling_time_s"] for r in rs])
+        out.append(
+            {
+                "controller": c,
+                "moves": len(rs),
+                "fraction_settled": float(np.mean(np.isfinite(ts))),
+                "median_settling_time_s": float(np.median(ts)),
+                "p90_settling_time_s": float(np.quantile(ts, 0.9, method="higher")),
+                "median_overshoot_mm": float(np.median([r["overshoot_mm"] for r in rs])),
+                "median_iae_mm_s": float(np.median([r["iae_mm_s"] for r in rs])),
+            }
+        )
+    return out
+
+
+def fffo_with_nominal(nominal: FrictionParams) -> PPIFFFO:
+    """P-PI-FFFO whose nominal 2SEP model is ``nominal`` (helper for custom studies)."""
+    return dataclasses.replace(PPIFFFO(), nominal=nominal)

@@ -1,0 +1,274 @@
+"""Gymnasium environment of the axis with a residual torque on a reference controller."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from .. import layout as L
+from ..control import make_controller
+from ..friction import make_friction
+from ..loop import closed_loop_step
+from ..metrics import BAND_MM
+from ..params import AxisParams, SensorParams, build_params, initial_state
+from ..references import Reference, paper_profile, settling_move
+from ..simulate import N_REC, REC_FHAT, REC_FRICTION, REC_T, REC_U, REC_U_BASE, REC_V_CMD, REC_V_MEAS
+from ..simulate import REC_END_STOP, REC_V_TABLE, REC_X_MEAS, REC_X_MOTOR, REC_X_REF, REC_X_TABLE
+from .._validate import check_choice, check_range
+
+OBS_NAMES = (
+    "error_scaled",  # (x_ref − x̂)/0.1 mm, clipped to ±10
+    "velocity_scaled",  # v̂ / 500 mm/s
+    "ref_velocity_scaled",  # reference velocity / 500 mm/s
+    "ref_ahead_scaled",  # (x_ref[k+10] − x_ref[k]) / 1 mm: where the reference goes in 5 ms
+    "base_torque_scaled",  # base controller output / torque limit
+    "previous_action",  # last action in [−1, 1]
+    "time_since_stop_scaled",  # time since the reference stopped / 0.5 s (0 while moving)
+)
+PRIVILEGED_NAMES = ("friction_scaled", "presliding_state_scaled", "table_minus_motor_scaled")
+OBS_LIMIT = 10.0
+
+
+def _reward_error_term(abs_error_mm: float, band_mm: float) -> float:
+    """1 inside the band; 1 − 0.5·log10(|e|/band) outside, floored at −1 (continuous, monotone)."""
+    if abs_error_mm <= band_mm:
+        return 1.0
+    return max(-1.0, 1.0 - 0.5 * math.log10(abs_error_mm / band_mm))
+
+
+class PreslidingAxisEnv(gym.Env):
+    """Settle the ball-screw axis into ±0.01 mm with a residual torque.
+
+    ## Description
+    A BLDC motor drives a table through a ball screw with presliding friction and backlash
+    (see README "Physics").  A reference controller (``base_controller``) runs in the loop; the
+    action adds a residual torque Δu to its output (or is the whole torque when
+    ``base_controller="none"``).  One step is one 500 µs control period.
+
+    ## Action Space
+    ``Box(-1, 1, (1,), float32)``, scaled by ``max_residual_nm`` (by the torque limit when the
+    base controller is "none").  Out-of-range actions are clipped and counted in
+    ``info["clipped_actions"]``; NaN/inf raises ValueError.
+
+    ## Observation Space
+    ``Box(-10, 10, (7,), float32)`` (10 with ``privileged=True``), all clipped to ±10:
+
+    ====  =========================  ============================================
+    idx   name                       definition
+    ====  =========================  ============================================
+    0     error_scaled               (x_ref − x̂) / 0.1 mm (x̂: encoder position)
+    1     velocity_scaled            v̂ / 500 mm/s (encoder difference velocity)
+    2     ref_velocity_scaled        reference velocity / 500 mm/s
+    3     ref_ahead_scaled           (x_ref[k+10] − x_ref[k]) / 1 mm
+    4     base_torque_scaled         base controller output / torque limit
+    5     previous_action            last action
+    6     time_since_stop_scaled     time since the reference stopped / 0.5 s
+    7*    friction_scaled            true table friction / 0.1 Nm  (privileged)
+    8*    presliding_state_scaled    first friction state slot after F, v / 0.1
+    9*    table_minus_motor_scaled   (x_t − x_m) / backlash scale 0.01 mm
+    ====  =========================  ============================================
+
+    ## Rewards
+    ``r = r_e − w_action·a² − w_rate·(a − a_prev)²`` with
+    ``r_e = 1`` if |e| ≤ 0.01 mm else ``max(−1, 1 − 0.5·log10(|e|/0.01 mm))`` on the measured
+    error e.  Terms in ``info["reward_terms"]``.  An end-stop termination costs the worst
+    per-step reward for every remaining step, so it is never cheaper than staying.
+
+    ## Starting State
+    At rest at a random position, friction virgin; ``reset(options={"distance_mm": d})``
+    fixes the move, ``{"start_mm": x}`` the start, ``{"approach_mm": a}`` a prior move (friction
+    history), ``{"params": {...}}`` the plant parameters (as reported in ``info["params"]``).
+
+    ## Episode End
+    ``terminated`` when the table hits an end stop; ``truncated`` by ``max_episode_steps``
+    (TimeLimit).  ``info["is_success"]``: inside the band for the last 50 ms.
+
+    ## Arguments
+    ``base_controller`` ("p-pi", "pi-pi", "p-pi-fffo", "none"), ``friction`` (name, params or
+    dict), ``backlash_mm``, ``max_residual_nm`` (0, 1.9], ``task`` ("settle", "profile"),
+    ``randomize`` (None, "mild", "wide" or a dict, see :mod:`presliding_env.envs.randomize`),
+    ``privileged`` (bool), ``w_action``, ``w_rate`` (≥ 0), ``noise_std_mm``, ``quantize``,
+    ``hold_s`` (settle window after the move), ``max_distance_mm``, ``render_mode``.
+
+    ## Version History
+    * v0: initial version.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
+
+    def __init__(
+        self,
+        base_controller: str = "p-pi",
+        friction: Any = "2sep",
+        backlash_mm: float = 0.02,
+        max_residual_nm: float = 0.2,
+        task: str = "settle",
+        randomize: Any = None,
+        privileged: bool = False,
+        w_action: float = 0.05,
+        w_rate: float = 0.05,
+        noise_std_mm: float = 0.0,
+        quantize: bool = True,
+        hold_s: float = 0.3,
+        max_distance_mm: float = 50.0,
+        render_mode: str | None = None,
+    ) -> None:
+        from .randomize import make_randomizer
+
+        self.controller = make_controller(base_controller)
+        self.friction = make_friction(friction)
+        self.axis = AxisParams(backlash_mm=check_range("PreslidingAxisEnv", "backlash_mm", backlash_mm, 0.0, 1.0))
+        self.max_residual_nm = check_range(
+            "PreslidingAxisEnv", "max_residual_nm", max_residual_nm, 0.0, 1.9, low_open=True, unit="Nm"
+        )
+        self.task = check_choice("PreslidingAxisEnv", "task", task, ("settle", "profile"))
+        self.randomizer = make_randomizer(randomize)
+        self.privileged = bool(privileged)
+        self.w_action = check_range("PreslidingAxisEnv", "w_action", w_action, 0.0, 100.0)
+        self.w_rate = check_range("PreslidingAxisEnv", "w_rate", w_rate, 0.0, 100.0)
+        self.sensors = SensorParams(noise_std_mm=noise_std_mm, quantize=quantize)
+        self.hold_s = check_range("PreslidingAxisEnv", "hold_s", hold_s, 0.01, 100.0, unit="s")
+        self.max_distance_mm = check_range("PreslidingAxisEnv", "max_distance_mm", max_distance_mm, 0.01, 350.0)
+        if render_mode is not None:
+            check_choice("PreslidingAxisEnv", "render_mode", render_mode, ("rgb_array",))
+        self.render_mode = render_mode
+        self.torque_scale = (
+            self.axis.torque_limit_nm if self.controller.name == "none" else self.max_residual_nm
+        )
+        n_obs = len(OBS_NAMES) + (len(PRIVILEGED_NAMES) if self.privileged else 0)
+        self.observation_space = spaces.Box(-OBS_LIMIT, OBS_LIMIT, (n_obs,), np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
+        self._p = build_params(self.axis, self.friction, self.sensors, self.controller)
+        self._s = initial_state(self._p, 200.0)
+        self._ref: Reference = settling_move(0.0 + 1.0, 200.0, hold_s=self.hold_s)
+        self._k = 0
+        self._prev_action = 0.0
+        self._in_band_steps = 0
+        self._history: list[np.ndarray] = []
+        self._params_info: dict[str, Any] = {}
+
+    # -- episode set-up -------------------------------------------------------------------
+    def _draw_reference(self, options: dict[str, Any]) -> Reference:
+        rng = self.np_random
+        if self.task == "profile":
+            return paper_profile()
+        if "distance_mm" in options:
+            d = check_range("reset options", "distance_mm", options["distance_mm"], -350.0, 350.0, unit="mm")
+        else:
+            d = float(np.exp(rng.uniform(np.log(0.01), np.log(self.max_distance_mm)))) * rng.choice([-1.0, 1.0])
+        approach = float(options.get("approach_mm", rng.choice([-1.0, 1.0]) * np.exp(rng.uniform(np.log(0.005), np.log(2.0)))))
+        lo = self.axis.stroke_min_mm + 10 + max(0.0, -d) + max(0.0, approach)
+        hi = self.axis.stroke_max_mm - 10 - max(0.0, d) - max(0.0, -approach)
+        if lo >= hi:
+            raise ValueError(f"reset options: distance_mm={d:g} does not fit the {self.axis.stroke_max_mm:g} mm stroke")
+        start = float(options.get("start_mm", rng.uniform(lo, hi)))
+        return settling_move(d, start, hold_s=self.hold_s, settle_before_s=0.05, approach_mm=approach)
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        options = dict(options or {})
+        if "scenario" in options:  # benchmark harness: exact scenario
+            sc = options["scenario"]
+            axis, friction, sensors, ref = sc.axis, sc.friction, sc.sensors, sc.reference
+            self._params_info = {"axis": axis.to_dict(), "friction": friction.to_dict(), "sensors": sensors.to_dict()}
+        else:
+            axis, friction, sensors, self._params_info = self.randomizer.draw(
+                self.np_random, self.axis, self.friction, self.sensors, options.get("params")
+            )
+            ref = self._draw_reference(options)
+        self._p = build_params(axis, friction, sensors, self.controller)
+        self._ref = ref
+        self._move = ref.moves[ref.measured[-1]]
+        self._x_ref_ext = np.concatenate([ref.x_ref_mm, np.full(11, ref.x_ref_mm[-1])])
+        self._v_ref = np.concatenate([ref.velocity_mm_s(), [0.0]])
+        self._s = initial_state(self._p, ref.start_mm)
+        self._k = 0
+        self._prev_action = 0.0
+        self._in_band_steps = 0
+        self._history = []
+        self._clipped = 0
+        return self._obs(), {"params": self._params_info, "distance_mm": self._move.distance_mm}
+
+    # -- stepping ---------------------------------------------------------------------------
+    def _obs(self) -> np.ndarray:
+        s, k = self._s, self._k
+        x_ref = self._x_ref_ext[k]
+        e = x_ref - (s[L.X_MEAS] if s[L.SENSOR_READY] else s[L.X_M])
+        t_stop = max(0.0, (k - self._move.end_step) * self._ref.dt) if k >= self._move.end_step else 0.0
+        o = [
+            e / 0.1,
+            s[L.V_MEAS] / 500.0,
+            self._v_ref[min(k, self._v_ref.size - 1)] / 500.0,
+            (self._x_ref_ext[k + 10] - x_ref) / 1.0,
+            s[L.U_BASE] / self.axis.torque_limit_nm,
+            self._prev_action,
+            t_stop / 0.5,
+        ]
+        if self.privileged:
+            o += [s[L.FRICTION_NM] / 0.1, s[L.FT0 + 2] / 0.1, (s[L.X_T] - s[L.X_M]) / 0.01]
+        return np.clip(np.asarray(o, dtype=np.float32), -OBS_LIMIT, OBS_LIMIT)
+
+    def step(self, action):
+        a_arr = np.asarray(action, dtype=np.float64).reshape(-1)
+        if a_arr.size != 1 or not np.all(np.isfinite(a_arr)):
+            raise ValueError(f"action must be one finite value in [-1, 1], got {action!r}")
+        a = float(a_arr[0])
+        if a < -1.0 or a > 1.0:
+            self._clipped += 1
+            a = min(1.0, max(-1.0, a))
+        s, k = self._s, self._k
+        x_ref = self._x_ref_ext[k]
+        row = np.empty(N_REC)
+        row[REC_T], row[REC_X_REF], row[REC_X_MOTOR], row[REC_X_TABLE] = s[L.TIME], x_ref, s[L.X_M], s[L.X_T]
+        row[REC_V_TABLE], row[REC_FRICTION] = s[L.V_T], s[L.FRICTION_NM]
+        noise = float(self.np_random.standard_normal()) if self._p[L.NOISE_STD] > 0 else 0.0
+        u = closed_loop_step(s, self._p, x_ref, a * self.torque_scale, noise)
+        row[REC_X_MEAS], row[REC_V_MEAS], row[REC_U_BASE], row[REC_U] = s[L.X_MEAS], s[L.V_MEAS], s[L.U_BASE], u
+        row[REC_FHAT], row[REC_V_CMD], row[REC_END_STOP] = s[L.FO_FHAT], s[L.V_CMD], s[L.END_STOP]
+        self._history.append(row)
+        self._k = min(k + 1, self._ref.n_steps - 1)
+        error = self._x_ref_ext[self._k] - s[L.X_MEAS]
+        in_band = abs(error) <= BAND_MM
+        self._in_band_steps = self._in_band_steps + 1 if in_band else 0
+        r_err = _reward_error_term(abs(error), BAND_MM)
+        r_act = -self.w_action * a * a
+        r_rate = -self.w_rate * (a - self._prev_action) ** 2
+        reward = r_err + r_act + r_rate
+        self._prev_action = a
+        terminated = bool(s[L.END_STOP] != 0.0)
+        if terminated:  # never cheaper than staying: pay the worst step for the rest
+            remaining = max(0, self._ref.n_steps - 1 - k)
+            reward += -(1.0 + self.w_action + 4 * self.w_rate + 1.0) * remaining
+        info = {
+            "position_mm": float(s[L.X_MEAS]),
+            "table_position_mm": float(s[L.X_T]),
+            "reference_mm": float(self._x_ref_ext[self._k]),
+            "error_mm": float(error),
+            "torque_nm": float(u),
+            "base_torque_nm": float(s[L.U_BASE]),
+            "residual_nm": a * self.torque_scale,
+            "friction_nm": float(s[L.FRICTION_NM]),
+            "in_band": bool(in_band),
+            "reward_terms": {"error": r_err, "action": r_act, "rate": r_rate},
+            "clipped_actions": self._clipped,
+            "is_success": bool(self._in_band_steps * self._ref.dt >= 0.05 and k >= self._move.end_step),
+        }
+        return self._obs(), float(reward), terminated, False, info
+
+    def trajectory(self) -> np.ndarray:
+        """Recorded rows so far (columns ``presliding_env.simulate.REC_*``)."""
+        return np.array(self._history).reshape(-1, N_REC)
+
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        from .render import render_episode
+
+        return render_episode(self.trajectory(), self._ref.dt)
+
+    def close(self) -> None:
+        self._history = []

@@ -1,0 +1,51 @@
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from presliding_env import metrics as M
+from presliding_env.benchmark import evaluate, summarize
+
+
+def test_metrics_on_synthetic_signals():
+    dt = 1e-3
+    t = np.arange(1000) * dt
+    e = 0.1 * np.exp(-t / 0.05)  # leaves the 0.01 band at t = 0.05·ln(10)
+    assert M.settling_time(e, dt) == pytest.approx(0.05 * math.log(10), abs=dt)
+    assert M.settling_time(np.full(10, 0.02), dt) is None
+    assert M.settling_time(np.zeros(10), dt) == 0.0
+    assert M.overshoot(np.array([0.1, 0.0, -0.03, 0.0]), +1.0) == pytest.approx(0.03)
+    assert M.overshoot(np.array([-0.1, 0.0, 0.02]), -1.0) == pytest.approx(0.02)
+    assert M.iae(np.full(100, 0.01), dt) == pytest.approx(1e-3)
+    assert M.zero_crossings(np.array([0.01, -0.01, 0.01, 0.0, -0.01])) == 3
+
+
+def test_orderings_on_reduced_suite():
+    rec = []
+    for c in ("p-pi", "pi-pi", "p-pi-fffo"):
+        rec += evaluate(c, "settle", size="reduced")
+    s = {x["controller"]: x for x in summarize(rec)}
+    assert s["p-pi-fffo"]["median_settling_time_s"] * 3 <= s["p-pi"]["median_settling_time_s"]
+    assert s["pi-pi"]["median_settling_time_s"] >= 0.9 * s["p-pi"]["median_settling_time_s"]
+    paper = summarize(evaluate("p-pi", "paper") + evaluate("p-pi-fffo", "paper"))
+    assert paper[1]["median_settling_time_s"] * 3 <= paper[0]["median_settling_time_s"]
+    for r in rec:
+        for key in ("controller", "scenario", "seed", "distance_mm", "settling_time_s", "overshoot_mm",
+                    "iae_mm_s", "final_error_mm", "settled"):
+            assert key in r
+
+
+def test_cli_help_bad_argument_and_run(tmp_path):
+    run = [sys.executable, "-m", "baselines"]
+    h = subprocess.run(run + ["benchmark", "--help"], capture_output=True, text=True)
+    assert h.returncode == 0 and "--suite" in h.stdout
+    bad = subprocess.run(run + ["benchmark", "--controllers", "pid"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "unknown" in bad.stderr and "Traceback" not in bad.stderr
+    ok = subprocess.run(
+        run + ["benchmark", "--size", "reduced", "--json", str(tmp_path / "r.json"), "--plot", str(tmp_path / "p.png")],
+        capture_output=True, text=True,
+    )
+    assert ok.returncode == 0, ok.stderr
+    assert "p-pi-fffo" in ok.stdout and (tmp_path / "p.png").stat().st_size > 1000

@@ -1,0 +1,133 @@
+import copy
+import pickle
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import presliding_env  # noqa: F401  (registers the ids)
+from presliding_env.benchmark import evaluate, make_suite
+
+IDS = ["PreslidingAxis-v0", "PreslidingAxisFFFO-v0", "PreslidingAxisTorque-v0", "PreslidingAxisProfile-v0"]
+
+
+def test_gymnasium_checker_warnings_as_errors():
+    from gymnasium.utils.env_checker import check_env
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(gym.make("PreslidingAxis-v0").unwrapped)
+
+
+def test_sb3_checker_no_warnings():
+    sb3 = pytest.importorskip("stable_baselines3.common.env_checker")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sb3.check_env(gym.make("PreslidingAxis-v0"))
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_every_id_constructs_and_steps(env_id):
+    env = gym.make(env_id)
+    obs, info = env.reset(seed=1)
+    assert env.observation_space.contains(obs)
+    for _ in range(20):
+        obs, r, te, tr, info = env.step(env.action_space.sample())
+        assert np.isfinite(r)
+    for key in ("position_mm", "table_position_mm", "reference_mm", "error_mm", "torque_nm", "friction_nm", "in_band"):
+        assert key in info
+    env.close()
+    env.close()
+
+
+def test_import_free_make():
+    env = gym.make("presliding_env:PreslidingAxis-v0")
+    assert env.spec.max_episode_steps == 1400
+
+
+def rollout(env, seed, n=300, opts=None):
+    obs, _ = env.reset(seed=seed, options=opts)
+    rng = np.random.default_rng(0)
+    out = [obs]
+    for _ in range(n):
+        obs, r, *_ = env.step(rng.uniform(-1, 1, 1).astype(np.float32))
+        out.append(obs)
+    return np.array(out)
+
+
+def test_same_seed_same_trajectory_and_randomization():
+    a = rollout(gym.make("PreslidingAxis-v0", randomize="wide", noise_std_mm=1e-4), 7)
+    b = rollout(gym.make("PreslidingAxis-v0", randomize="wide", noise_std_mm=1e-4), 7)
+    c = rollout(gym.make("PreslidingAxis-v0", randomize="wide", noise_std_mm=1e-4), 8)
+    np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(a, c)
+
+
+def test_params_replay():
+    env = gym.make("PreslidingAxis-v0", randomize="wide")
+    _, info = env.reset(seed=3)
+    o1 = rollout(env, 11, opts={"params": info["params"], "distance_mm": 0.3, "start_mm": 100.0, "approach_mm": 1.0})
+    env2 = gym.make("PreslidingAxis-v0")
+    o2 = rollout(env2, 11, opts={"params": info["params"], "distance_mm": 0.3, "start_mm": 100.0, "approach_mm": 1.0})
+    np.testing.assert_array_equal(o1, o2)
+
+
+def test_pickle_and_deepcopy():
+    env = gym.make("PreslidingAxis-v0")
+    env.reset(seed=0)
+    env.step(np.zeros(1, np.float32))
+    e2 = copy.deepcopy(env)
+    e3 = pickle.loads(pickle.dumps(env))
+    a = env.step(np.ones(1, np.float32))[0]
+    np.testing.assert_array_equal(a, e2.step(np.ones(1, np.float32))[0])
+    np.testing.assert_array_equal(a, e3.step(np.ones(1, np.float32))[0])
+
+
+def test_bad_inputs():
+    with pytest.raises(ValueError, match="max_residual_nm"):
+        gym.make("PreslidingAxis-v0", max_residual_nm=5.0)
+    with pytest.raises(ValueError, match="friction"):
+        gym.make("PreslidingAxis-v0", friction="sticky")
+    with pytest.raises(ValueError, match="task"):
+        gym.make("PreslidingAxis-v0", task="juggle")
+    with pytest.raises(ValueError, match="randomize"):
+        gym.make("PreslidingAxis-v0", randomize="insane")
+    env = gym.make("PreslidingAxis-v0")
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="finite"):
+        env.step(np.array([np.nan], np.float32))
+    _, _, _, _, info = env.step(np.array([3.0], np.float32))
+    assert info["clipped_actions"] == 1
+
+
+def test_reward_monotone_and_maximal_in_band():
+    from presliding_env.envs.axis_env import _reward_error_term
+
+    e = np.geomspace(1e-4, 400, 200)
+    r = np.array([_reward_error_term(x, 0.01) for x in e])
+    assert np.all(np.diff(r) <= 0)
+    assert r[e <= 0.01].min() == r.max() == 1.0
+    assert r.min() >= -1.0
+
+
+def test_render_shape():
+    env = gym.make("PreslidingAxis-v0", render_mode="rgb_array")
+    env.reset(seed=0)
+    for _ in range(50):
+        env.step(np.zeros(1, np.float32))
+    img = env.render()
+    assert img.shape == (480, 640, 3) and img.dtype == np.uint8 and img.std() > 0
+
+
+class ZeroPolicy:
+    def predict(self, obs, state=None, episode_start=None, deterministic=True):
+        return np.zeros(1, np.float32), state
+
+
+def test_policy_path_equals_numba_path_for_zero_residual():
+    """A predict()-policy that outputs zero is scored exactly like P-PI on the same suite."""
+    suite = make_suite("settle", 0, "reduced")[:4]
+    a = evaluate(ZeroPolicy(), suite, name="p-pi")
+    b = evaluate("p-pi", suite)
+    assert [r["settling_time_s"] for r in a] == [r["settling_time_s"] for r in b]
