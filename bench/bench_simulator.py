@@ -1,0 +1,62 @@
+"""Closed-loop control steps per second: numba single / batch vs plain Python, compile time.
+
+Run: python bench/bench_simulator.py   (prints figures measured side by side in one run)
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+import presliding_env as pe
+from presliding_env.loop import closed_loop_step
+from presliding_env.simulate import N_REC, prepare, run_episode, run_episode_batch
+
+
+def main() -> None:
+    ref = pe.paper_profile()
+    n = ref.n_steps
+    # warm up (compile) before timing
+    pe.simulate(pe.settling_move(0.1, hold_s=0.01), "p-pi-fffo")
+    s, p = prepare(ref, "p-pi-fffo")
+    rec = np.empty((n, N_REC))
+    t0 = time.perf_counter()
+    run_episode(s, p, ref.x_ref_mm, np.zeros(n), np.zeros(n), rec)
+    single = n / (time.perf_counter() - t0)
+
+    nb = 1024
+    m = 2000
+    states = np.stack([prepare(ref, "p-pi-fffo")[0] for _ in range(nb)])
+    params = np.stack([p] * nb)
+    x = np.tile(ref.x_ref_mm[:m], (nb, 1))
+    z = np.zeros((nb, m))
+    recb = np.empty((nb, m, N_REC))
+    run_episode_batch(states.copy(), params, x[:, :10].copy(), z[:, :10].copy(), z[:, :10].copy(), recb[:, :10].copy())
+    t0 = time.perf_counter()
+    run_episode_batch(states, params, x, z, z, recb)
+    batch = nb * m / (time.perf_counter() - t0)
+
+    s2, _ = prepare(ref, "p-pi-fffo")
+    k_py = 200
+    t0 = time.perf_counter()
+    for k in range(k_py):
+        closed_loop_step.py_func(s2, p, ref.x_ref_mm[k], 0.0, 0.0)
+    python = k_py / (time.perf_counter() - t0)
+
+    code = "import time;t=time.perf_counter();import presliding_env as pe;pe.simulate(pe.settling_move(0.1,hold_s=0.01),'p-pi-fffo');print(time.perf_counter()-t)"
+    cached = float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True).stdout)
+    cold = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env={**__import__("os").environ, "NUMBA_CACHE_DIR": __import__("tempfile").mkdtemp()}
+    )
+    print("default axis: two-mass, 2SEP, P-PI-FFFO, 20 sub-steps per 500 µs period")
+    print(f"numba single trajectory : {single:12,.0f} control steps/s")
+    print(f"numba batch of {nb} (prange): {batch:10,.0f} control steps/s  ({batch / single:.2f}x single)")
+    print(f"plain Python (same code): {python:12,.0f} control steps/s  (numba {single / python:.0f}x faster)")
+    print(f"first simulate in a new process, cached: {cached:.2f} s; cold compile: {float(cold.stdout or 'nan'):.2f} s")
+
+
+if __name__ == "__main__":
+    main()
