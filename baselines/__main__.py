@@ -51,7 +51,11 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     for c in args.controllers:
         records += evaluate(c, args.suite, args.seeds, progress=progress_printer(f"{c:>10}"), size=args.size)
     summary = summarize(records)
-    print(format_table(summary, f"suite={args.suite} seeds={args.seeds[0]}..{args.seeds[-1]} ({time.perf_counter() - t0:.1f} s)"))
+    print(
+        format_table(
+            summary, f"suite={args.suite} seeds={args.seeds[0]}..{args.seeds[-1]} ({time.perf_counter() - t0:.1f} s)"
+        )
+    )
     if args.json:
         write_json(args.json, records, summary)
     if args.csv:

@@ -111,11 +111,30 @@ def reproduce(out: Path) -> None:
     red = fig3_4_reduced_model(out)
     recs = fig8_profile(out)
     lines = ["# Reproduction of Ruderman & Iwasaki (IEEJ JIA 5(2), 2016) with presliding-env", ""]
-    lines += ["## Fig. 2 — root locus", "", "Seed: the dominant pole moves toward 0 and the complex pair's imaginary part grows without bound as ∂F/∂z grows.", ""]
-    lines += [f"Measured at K = 1e7: dominant pole {rl['dominant_pole_at_K_max']:.2e}, |Im| of the pair {rl['imag_at_K_max']:.0f}.", ""]
-    lines += ["## Figs 3–4 — reduced PI-PI model (eq. 16)", "", "Seed: linear case converges fast without overshoot; with presliding, oscillating cycles, larger relative overshoot for the smaller x(0), much slower convergence.", ""]
+    lines += [
+        "## Fig. 2 — root locus",
+        "",
+        "Seed: the dominant pole moves toward 0 and the complex pair's imaginary part grows without bound as ∂F/∂z grows.",
+        "",
+    ]
+    lines += [
+        f"Measured at K = 1e7: dominant pole {rl['dominant_pole_at_K_max']:.2e}, |Im| of the pair {rl['imag_at_K_max']:.0f}.",
+        "",
+    ]
+    lines += [
+        "## Figs 3–4 — reduced PI-PI model (eq. 16)",
+        "",
+        "Seed: linear case converges fast without overshoot; with presliding, oscillating cycles, larger relative overshoot for the smaller x(0), much slower convergence.",
+        "",
+    ]
     lines += [f"- {k}: {v:.3g}" for k, v in red.items()]
-    lines += ["", "## Fig. 8 — P-PI vs P-PI-FFFO on the bidirectional profile", "", "Seed: P-PI creeps slowly into ±0.01 mm; P-PI-FFFO settles fast with slightly more overshoot.", ""]
+    lines += [
+        "",
+        "## Fig. 8 — P-PI vs P-PI-FFFO on the bidirectional profile",
+        "",
+        "Seed: P-PI creeps slowly into ±0.01 mm; P-PI-FFFO settles fast with slightly more overshoot.",
+        "",
+    ]
     lines += ["| move | controller | settling time [ms] | overshoot [µm] |", "|---|---|---|---|"]
     for r in recs:
         st = "never" if r["settling_time_s"] is None else f"{1e3 * r['settling_time_s']:.1f}"

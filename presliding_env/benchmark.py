@@ -16,8 +16,8 @@ from typing import Any
 
 import numpy as np
 
-from .control import Controller, PPIFFFO, make_controller
-from .friction import FrictionParams, make_friction
+from .control import PPIFFFO, Controller, make_controller
+from .friction import FrictionParams, TwoSEPParams, make_friction
 from .metrics import move_metrics
 from .params import AxisParams, SensorParams
 from .references import Reference, paper_profile, settling_move
@@ -76,9 +76,7 @@ def make_suite(name: str, seed: int = 0, size: str = "full") -> list[Scenario]:
             backlash = float(rng.uniform(0.0, 0.04))
             model = str(rng.choice(["2sep", "2sep", "gms", "lugre"]))
             fr = make_friction(model).scaled(force_scale=f_scale, stiffness_scale=f_scale)
-            ax = AxisParams(
-                motor_inertia=1.5e-5 * m_scale, table_inertia=1.6e-5 * m_scale, backlash_mm=backlash
-            )
+            ax = AxisParams(motor_inertia=1.5e-5 * m_scale, table_inertia=1.6e-5 * m_scale, backlash_mm=backlash)
             se = SensorParams(noise_std_mm=float(rng.uniform(0.0, 3e-4)))
             tag = f"{model}/F×{f_scale}/m×{m_scale}/b={backlash * 1e3:.0f}µm"
             out.append(Scenario(f"robust/{nm.split('/', 1)[1]}/{tag}", ref, ax, fr, se, ("robust", model)))
@@ -135,11 +133,13 @@ def evaluate(
     records: list[dict[str, Any]] = []
     seeds = list(seeds)
     is_policy = hasattr(policy_or_controller, "predict") and not isinstance(policy_or_controller, (str, Controller))
-    cname = name or (_controller_name(policy_or_controller) if not isinstance(policy_or_controller, str) else policy_or_controller)
+    cname = name or (
+        _controller_name(policy_or_controller) if not isinstance(policy_or_controller, str) else policy_or_controller
+    )
     if n_workers is not None:
         import numba
 
-        numba.set_num_threads(max(1, min(n_workers, numba.config.NUMBA_NUM_THREADS)))
+        numba.set_num_threads(max(1, min(n_workers, numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
     for i, seed in enumerate(seeds):
         scenarios = make_suite(suite, seed, size) if isinstance(suite, str) else list(suite)
         if is_policy:
@@ -186,6 +186,6 @@ def summarize(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return out
 
 
-def fffo_with_nominal(nominal: FrictionParams) -> PPIFFFO:
+def fffo_with_nominal(nominal: TwoSEPParams) -> PPIFFFO:
     """P-PI-FFFO whose nominal 2SEP model is ``nominal`` (helper for custom studies)."""
     return dataclasses.replace(PPIFFFO(), nominal=nominal)

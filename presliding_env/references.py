@@ -97,7 +97,9 @@ class ProfileBuilder:
         x = np.concatenate(self.samples) if self.samples else np.zeros(0)
         # each sample is the reference *during* step k; prepend the start so x_ref[0] = start
         x = np.concatenate([[self.moves[0].start_mm if self.moves else self.x], x])
-        moves = tuple(Move(m.start_mm, m.target_mm, m.start_step + 1, m.end_step + 1, m.hold_end_step + 1) for m in self.moves)
+        moves = tuple(
+            Move(m.start_mm, m.target_mm, m.start_step + 1, m.end_step + 1, m.hold_end_step + 1) for m in self.moves
+        )
         if measured is None:
             measured = tuple(range(len(moves)))
         return Reference(x.astype(np.float64), self.dt, moves, measured)
@@ -135,7 +137,10 @@ PAPER_TARGETS_MM = (250.0, 75.0, 325.0, 150.0, 25.0)
 
 
 def paper_profile(
-    dwell_s: float = 1.0, speed_mm_s: float = DEFAULT_SPEED_MM_S, start_mm: float = PAPER_START_MM, dt: float = DEFAULT_TS
+    dwell_s: float = 1.0,
+    speed_mm_s: float = DEFAULT_SPEED_MM_S,
+    start_mm: float = PAPER_START_MM,
+    dt: float = DEFAULT_TS,
 ) -> Reference:
     """The seed's Fig. 8 style profile: bidirectional ±500 mm/s moves with dwell.
 
@@ -168,6 +173,8 @@ def random_moves(
         high = hi - margin - max(0.0, dist) - max(0.0, -approach)
         start = float(rng.uniform(low, high)) if high > low else 0.5 * (lo + hi)
         out.append(
-            settling_move(dist, start, hold_s=hold_s, settle_before_s=float(rng.uniform(0.02, 0.2)), approach_mm=approach)
+            settling_move(
+                dist, start, hold_s=hold_s, settle_before_s=float(rng.uniform(0.02, 0.2)), approach_mm=approach
+            )
         )
     return out

@@ -10,15 +10,29 @@ import numpy as np
 from gymnasium import spaces
 
 from .. import layout as L
+from .._validate import check_choice, check_range
 from ..control import make_controller
 from ..friction import make_friction
 from ..loop import closed_loop_step
 from ..metrics import BAND_MM
 from ..params import AxisParams, SensorParams, build_params, initial_state
 from ..references import Reference, paper_profile, settling_move
-from ..simulate import N_REC, REC_FHAT, REC_FRICTION, REC_T, REC_U, REC_U_BASE, REC_V_CMD, REC_V_MEAS
-from ..simulate import REC_END_STOP, REC_V_TABLE, REC_X_MEAS, REC_X_MOTOR, REC_X_REF, REC_X_TABLE
-from .._validate import check_choice, check_range
+from ..simulate import (
+    N_REC,
+    REC_END_STOP,
+    REC_FHAT,
+    REC_FRICTION,
+    REC_T,
+    REC_U,
+    REC_U_BASE,
+    REC_V_CMD,
+    REC_V_MEAS,
+    REC_V_TABLE,
+    REC_X_MEAS,
+    REC_X_MOTOR,
+    REC_X_REF,
+    REC_X_TABLE,
+)
 
 OBS_NAMES = (
     "error_scaled",  # (x_ref − x̂)/0.1 mm, clipped to ±10
@@ -136,9 +150,7 @@ class PreslidingAxisEnv(gym.Env):
         if render_mode is not None:
             check_choice("PreslidingAxisEnv", "render_mode", render_mode, ("rgb_array",))
         self.render_mode = render_mode
-        self.torque_scale = (
-            self.axis.torque_limit_nm if self.controller.name == "none" else self.max_residual_nm
-        )
+        self.torque_scale = self.axis.torque_limit_nm if self.controller.name == "none" else self.max_residual_nm
         n_obs = len(OBS_NAMES) + (len(PRIVILEGED_NAMES) if self.privileged else 0)
         self.observation_space = spaces.Box(-OBS_LIMIT, OBS_LIMIT, (n_obs,), np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
@@ -160,7 +172,9 @@ class PreslidingAxisEnv(gym.Env):
             d = check_range("reset options", "distance_mm", options["distance_mm"], -350.0, 350.0, unit="mm")
         else:
             d = float(np.exp(rng.uniform(np.log(0.01), np.log(self.max_distance_mm)))) * rng.choice([-1.0, 1.0])
-        approach = float(options.get("approach_mm", rng.choice([-1.0, 1.0]) * np.exp(rng.uniform(np.log(0.005), np.log(2.0)))))
+        approach = float(
+            options.get("approach_mm", rng.choice([-1.0, 1.0]) * np.exp(rng.uniform(np.log(0.005), np.log(2.0))))
+        )
         lo = self.axis.stroke_min_mm + 10 + max(0.0, -d) + max(0.0, approach)
         hi = self.axis.stroke_max_mm - 10 - max(0.0, d) - max(0.0, -approach)
         if lo >= hi:

@@ -21,7 +21,7 @@ def render_episode(rows: np.ndarray, dt: float, width: int = 640, height: int = 
         axes[1].plot(t, rows[:, REC_U_BASE], lw=1, label="base")
         axes[1].plot(t, rows[:, REC_U] - rows[:, REC_U_BASE], lw=1, label="residual")
         axes[2].plot(t, rows[:, REC_FRICTION], lw=1, color="C3")
-        lim = max(30.0, min(200.0, float(np.abs(err_um[-min(200, err_um.size):]).max()) * 1.5))
+        lim = max(30.0, min(200.0, float(np.abs(err_um[-min(200, err_um.size) :]).max()) * 1.5))
         axes[0].set_ylim(-lim, lim)
     axes[0].axhspan(-10, 10, color="g", alpha=0.15)
     axes[0].set_ylabel("error µm")
@@ -34,6 +34,6 @@ def render_episode(rows: np.ndarray, dt: float, width: int = 640, height: int = 
         ax.grid(alpha=0.3)
     fig.tight_layout()
     fig.canvas.draw()
-    img = np.asarray(fig.canvas.buffer_rgba())[:, :, :3].copy()
+    img = np.asarray(fig.canvas.buffer_rgba())[:, :, :3].copy()  # type: ignore[attr-defined]
     plt.close(fig)
     return img

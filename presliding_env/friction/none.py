@@ -7,7 +7,7 @@ from typing import ClassVar
 
 from numba import njit
 
-from ..layout import FP0, FT0
+from ..layout import FT0
 from .base import ST_FORCE, ST_VEL, FrictionParams
 
 
