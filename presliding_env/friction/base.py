@@ -47,3 +47,14 @@ class FrictionParams:
     def coulomb_nm(self) -> float:
         """Coulomb (sliding) friction level [Nm]; 0 for models without one."""
         return 0.0
+
+    def _check_stribeck_fields(self) -> None:
+        """Validate the Stribeck fields fc_nm, fs_nm, vs_mm_s, delta shared by several models."""
+        from .._validate import check_range
+
+        o = type(self).__name__
+        s = object.__setattr__
+        s(self, "fc_nm", check_range(o, "fc_nm", self.fc_nm, 0.0, 1.9, low_open=True, unit="Nm"))  # type: ignore[attr-defined]
+        s(self, "fs_nm", check_range(o, "fs_nm", self.fs_nm, self.fc_nm, 1.9, unit="Nm (fs_nm >= fc_nm)"))  # type: ignore[attr-defined]
+        s(self, "vs_mm_s", check_range(o, "vs_mm_s", self.vs_mm_s, 0.0, 1e4, low_open=True, unit="mm/s"))  # type: ignore[attr-defined]
+        s(self, "delta", check_range(o, "delta", self.delta, 0.5, 2.0))  # type: ignore[attr-defined]

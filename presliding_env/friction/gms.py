@@ -60,10 +60,7 @@ class GMSParams(FrictionParams):
     def __post_init__(self) -> None:
         o = type(self).__name__
         s = object.__setattr__
-        s(self, "fc_nm", check_range(o, "fc_nm", self.fc_nm, 0.0, 1.9, low_open=True, unit="Nm"))
-        s(self, "fs_nm", check_range(o, "fs_nm", self.fs_nm, self.fc_nm, 1.9, unit="Nm (fs_nm >= fc_nm)"))
-        s(self, "vs_mm_s", check_range(o, "vs_mm_s", self.vs_mm_s, 0.0, 1e4, low_open=True, unit="mm/s"))
-        s(self, "delta", check_range(o, "delta", self.delta, 0.5, 2.0))
+        self._check_stribeck_fields()
         s(self, "c_nm_s", check_range(o, "c_nm_s", self.c_nm_s, 0.0, 1e6, low_open=True, unit="Nm/s"))
         alpha = tuple(check_range(o, f"alpha[{i}]", a, 0.0, 1.0, low_open=True) for i, a in enumerate(self.alpha))
         brk = tuple(

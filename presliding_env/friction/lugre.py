@@ -58,10 +58,7 @@ class LuGreParams(FrictionParams):
     def __post_init__(self) -> None:
         o = type(self).__name__
         s = object.__setattr__
-        s(self, "fc_nm", check_range(o, "fc_nm", self.fc_nm, 0.0, 1.9, low_open=True, unit="Nm"))
-        s(self, "fs_nm", check_range(o, "fs_nm", self.fs_nm, self.fc_nm, 1.9, unit="Nm (fs_nm >= fc_nm)"))
-        s(self, "vs_mm_s", check_range(o, "vs_mm_s", self.vs_mm_s, 0.0, 1e4, low_open=True, unit="mm/s"))
-        s(self, "delta", check_range(o, "delta", self.delta, 0.5, 2.0))
+        self._check_stribeck_fields()
         s(self, "sigma0_nm_mm", check_range(o, "sigma0_nm_mm", self.sigma0_nm_mm, 0.0, 1e5, low_open=True))
         s(self, "sigma1_nm_s_mm", check_range(o, "sigma1_nm_s_mm", self.sigma1_nm_s_mm, 0.0, 10.0))
         s(self, "sigma2_nm_s_mm", check_range(o, "sigma2_nm_s_mm", self.sigma2_nm_s_mm, 0.0, 1.0))

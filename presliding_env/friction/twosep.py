@@ -60,10 +60,7 @@ class TwoSEPParams(FrictionParams):
     def __post_init__(self) -> None:
         o = type(self).__name__
         set_ = object.__setattr__
-        set_(self, "fc_nm", check_range(o, "fc_nm", self.fc_nm, 0.0, 1.9, low_open=True, unit="Nm"))
-        set_(self, "fs_nm", check_range(o, "fs_nm", self.fs_nm, self.fc_nm, 1.9, unit="Nm (fs_nm >= fc_nm)"))
-        set_(self, "vs_mm_s", check_range(o, "vs_mm_s", self.vs_mm_s, 0.0, 1e4, low_open=True, unit="mm/s"))
-        set_(self, "delta", check_range(o, "delta", self.delta, 0.5, 2.0))
+        self._check_stribeck_fields()
         set_(self, "k_nm_mm", check_range(o, "k_nm_mm", self.k_nm_mm, 0.0, 1e5, low_open=True, unit="Nm/mm"))
         set_(self, "b_nm_mm", check_range(o, "b_nm_mm", self.b_nm_mm, 0.0, 1e5, low_open=True, unit="Nm/mm"))
 
