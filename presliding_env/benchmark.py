@@ -9,15 +9,14 @@ Reference controllers run as one numba batch (prange); anything with SB3's
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from .control import PPIFFFO, Controller, make_controller
-from .friction import FrictionParams, TwoSEPParams, make_friction
+from .control import Controller, make_controller
+from .friction import FrictionParams, make_friction
 from .metrics import move_metrics
 from .params import AxisParams, SensorParams
 from .references import Reference, paper_profile, settling_move
@@ -184,8 +183,3 @@ def summarize(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
             }
         )
     return out
-
-
-def fffo_with_nominal(nominal: TwoSEPParams) -> PPIFFFO:
-    """P-PI-FFFO whose nominal 2SEP model is ``nominal`` (helper for custom studies)."""
-    return dataclasses.replace(PPIFFFO(), nominal=nominal)

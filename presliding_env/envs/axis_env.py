@@ -212,7 +212,7 @@ class PreslidingAxisEnv(gym.Env):
         s, k = self._s, self._k
         x_ref = self._x_ref_ext[k]
         e = x_ref - (s[L.X_MEAS] if s[L.SENSOR_READY] else s[L.X_M])
-        t_stop = max(0.0, (k - self._move.end_step) * self._ref.dt) if k >= self._move.end_step else 0.0
+        t_stop = max(0, k - self._move.end_step) * self._ref.dt
         o = [
             e / 0.1,
             s[L.V_MEAS] / 500.0,
