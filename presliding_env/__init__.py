@@ -63,6 +63,7 @@ def _register() -> None:
             register(
                 id=env_id,
                 entry_point="presliding_env.envs.axis_env:PreslidingAxisEnv",
+                vector_entry_point="presliding_env.envs.vector_env:PreslidingAxisVectorEnv",
                 kwargs=kwargs,
                 max_episode_steps=steps,
             )

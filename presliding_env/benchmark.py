@@ -3,8 +3,9 @@
 A suite is a named, versioned, seeded list of :class:`Scenario`; ``evaluate`` runs each
 scenario for each seed and returns records (DESIGN.md §6) plus a summary per controller.
 Reference controllers run as one numba batch (prange); anything with SB3's
-``predict(obs, state, episode_start, deterministic)`` runs step by step through the
-``PreslidingAxis-v0`` environment with the same axis, friction and reference.
+``predict(obs, state, episode_start, deterministic)`` runs through the native vector env
+(one sub-env per scenario, one batched ``predict`` per control step) with the same axis,
+friction and reference.
 """
 
 from __future__ import annotations
@@ -144,8 +145,8 @@ def evaluate(
         if is_policy:
             from .envs.rollout import rollout_policy
 
-            for sc in scenarios:
-                tr = rollout_policy(policy_or_controller, sc, seed)
+            trs = rollout_policy(policy_or_controller, scenarios, seed)
+            for sc, tr in zip(scenarios, trs, strict=True):
                 records += _records_from_trajectory(cname, sc, seed, tr)
         else:
             ctrl = make_controller(policy_or_controller)

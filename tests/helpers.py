@@ -15,5 +15,3 @@ def drive_friction(spec, path_mm, dt=1e-4):
     for i in range(len(path_mm) - 1):
         out[i] = friction_advance(s, p, float(path_mm[i + 1] - path_mm[i]), dt)
     return out
-
-

@@ -14,7 +14,12 @@ def test_default_axis_poles():
 def test_routh_matches_poles_and_eq9():
     rng = np.random.default_rng(0)
     for _ in range(200):
-        m, kp, ki, p = 10 ** rng.uniform(-6, 0), 10 ** rng.uniform(-4, 0), 10 ** rng.uniform(-3, 1), 10 ** rng.uniform(0, 3)
+        m, kp, ki, p = (
+            10 ** rng.uniform(-6, 0),
+            10 ** rng.uniform(-4, 0),
+            10 ** rng.uniform(-3, 1),
+            10 ** rng.uniform(0, 3),
+        )
         k = float(rng.choice([0.0, 10 ** rng.uniform(-2, 3)]))
         stable_poles = bool(np.all(A.closed_loop_poles(m, kp, ki, p, k).real < 0))
         assert A.routh_stable(m, kp, ki, p, k) == stable_poles

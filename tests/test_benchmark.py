@@ -32,8 +32,17 @@ def test_orderings_on_reduced_suite():
     paper = summarize(evaluate("p-pi", "paper") + evaluate("p-pi-fffo", "paper"))
     assert paper[1]["median_settling_time_s"] * 3 <= paper[0]["median_settling_time_s"]
     for r in rec:
-        for key in ("controller", "scenario", "seed", "distance_mm", "settling_time_s", "overshoot_mm",
-                    "iae_mm_s", "final_error_mm", "settled"):
+        for key in (
+            "controller",
+            "scenario",
+            "seed",
+            "distance_mm",
+            "settling_time_s",
+            "overshoot_mm",
+            "iae_mm_s",
+            "final_error_mm",
+            "settled",
+        ):
             assert key in r
 
 
@@ -45,7 +54,8 @@ def test_cli_help_bad_argument_and_run(tmp_path):
     assert bad.returncode == 2 and "unknown" in bad.stderr and "Traceback" not in bad.stderr
     ok = subprocess.run(
         run + ["benchmark", "--size", "reduced", "--json", str(tmp_path / "r.json"), "--plot", str(tmp_path / "p.png")],
-        capture_output=True, text=True,
+        capture_output=True,
+        text=True,
     )
     assert ok.returncode == 0, ok.stderr
     assert "p-pi-fffo" in ok.stdout and (tmp_path / "p.png").stat().st_size > 1000

@@ -27,7 +27,10 @@ def overshoot(tr, ref):
 def test_fffo_settles_3x_sooner_than_ppi(distance, mismatch):
     plant = TwoSEPParams()
     nominal = TwoSEPParams(
-        fc_nm=plant.fc_nm * mismatch, fs_nm=plant.fs_nm * mismatch, vs_mm_s=plant.vs_mm_s, k_nm_mm=plant.k_nm_mm * mismatch
+        fc_nm=plant.fc_nm * mismatch,
+        fs_nm=plant.fs_nm * mismatch,
+        vs_mm_s=plant.vs_mm_s,
+        k_nm_mm=plant.k_nm_mm * mismatch,
     )
     start = 50.0 if distance > 0 else 300.0
     ref = pe.settling_move(distance, start_mm=start, hold_s=1.0)

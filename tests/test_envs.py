@@ -102,10 +102,10 @@ def test_bad_inputs():
 
 
 def test_reward_monotone_and_maximal_in_band():
-    from presliding_env.envs.axis_env import _reward_error_term
+    from presliding_env.envs.kernels import reward_error_term
 
     e = np.geomspace(1e-4, 400, 200)
-    r = np.array([_reward_error_term(x, 0.01) for x in e])
+    r = np.array([reward_error_term(x) for x in e])
     assert np.all(np.diff(r) <= 0)
     assert r[e <= 0.01].min() == r.max() == 1.0
     assert r.min() >= -1.0
@@ -122,12 +122,13 @@ def test_render_shape():
 
 class ZeroPolicy:
     def predict(self, obs, state=None, episode_start=None, deterministic=True):
-        return np.zeros(1, np.float32), state
+        return np.zeros((len(obs), 1), np.float32), state
 
 
 def test_policy_path_equals_numba_path_for_zero_residual():
     """A predict()-policy that outputs zero is scored exactly like P-PI on the same suite."""
-    suite = make_suite("settle", 0, "reduced")[:4]
+    suite = make_suite("settle", 0, "reduced")
     a = evaluate(ZeroPolicy(), suite, name="p-pi")
     b = evaluate("p-pi", suite)
     assert [r["settling_time_s"] for r in a] == [r["settling_time_s"] for r in b]
+    assert [r["iae_mm_s"] for r in a] == pytest.approx([r["iae_mm_s"] for r in b], rel=1e-12, abs=1e-15)

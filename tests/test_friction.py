@@ -9,7 +9,6 @@ from hypothesis import strategies as st
 
 from presliding_env.friction import FRICTION_MODELS, GMSParams, TwoSEPParams, make_friction
 from presliding_env.friction.stribeck import stribeck, stribeck_abs
-
 from tests.helpers import drive_friction
 
 DYNAMIC = ["2sep", "lugre", "dahl", "gms"]
@@ -85,7 +84,12 @@ def test_gms_nonlocal_memory_wiping_out():
     up = np.linspace(0, 0.02, 2001)
     major = drive_friction("gms", np.concatenate([[-0.02], np.linspace(-0.02, 0.02, 4001)]))
     minor_path = np.concatenate(
-        [[-0.02], np.linspace(-0.02, 0.0, 2001)[1:], np.linspace(0.0, -0.004, 401)[1:], np.linspace(-0.004, 0.02, 2401)[1:]]
+        [
+            [-0.02],
+            np.linspace(-0.02, 0.0, 2001)[1:],
+            np.linspace(0.0, -0.004, 401)[1:],
+            np.linspace(-0.004, 0.02, 2401)[1:],
+        ]
     )
     f_minor = drive_friction("gms", minor_path)
     # at x = 0.02 both paths have left every element's memory behind: same force

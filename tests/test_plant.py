@@ -18,8 +18,16 @@ def reversal_profile(n_steps):
 
 @pytest.mark.parametrize(
     "friction",
-    ["2sep", "lugre", "dahl", "coulomb", "none",
-     pytest.param("gms", marks=pytest.mark.xfail(reason="GMS kernel and ODE reference differ by ~8 µm; open", strict=False))],
+    [
+        "2sep",
+        "lugre",
+        "dahl",
+        "coulomb",
+        "none",
+        pytest.param(
+            "gms", marks=pytest.mark.xfail(reason="GMS kernel and ODE reference differ by ~8 µm; open", strict=False)
+        ),
+    ],
 )
 def test_default_substeps_match_solve_ivp_rigid(friction):
     """Default sub-stepping vs Radau (rtol 1e-9, events): measured position error < 0.5 µm."""

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import gymnasium as gym
@@ -13,25 +12,28 @@ from .. import layout as L
 from .._validate import check_choice, check_range
 from ..control import make_controller
 from ..friction import make_friction
-from ..loop import closed_loop_step
-from ..metrics import BAND_MM
 from ..params import AxisParams, SensorParams, build_params, initial_state
 from ..references import Reference, paper_profile, settling_move
-from ..simulate import (
-    N_REC,
-    REC_END_STOP,
-    REC_FHAT,
-    REC_FRICTION,
-    REC_T,
-    REC_U,
-    REC_U_BASE,
-    REC_V_CMD,
-    REC_V_MEAS,
-    REC_V_TABLE,
-    REC_X_MEAS,
-    REC_X_MOTOR,
-    REC_X_REF,
-    REC_X_TABLE,
+from ..simulate import N_REC
+from .kernels import (
+    BAND_MM,
+    EP_CLIPPED,
+    EP_END_STEP,
+    EP_ERROR,
+    EP_IN_BAND_STEPS,
+    EP_K,
+    EP_N_STEPS,
+    EP_PREV_ACTION,
+    EP_R_ACTION,
+    EP_R_ERROR,
+    EP_R_RATE,
+    EP_TORQUE_SCALE,
+    EP_U,
+    OBS_LIMIT,
+    REF_PAD,
+    env_step,
+    new_episode_array,
+    write_obs,
 )
 
 OBS_NAMES = (
@@ -44,14 +46,7 @@ OBS_NAMES = (
     "time_since_stop_scaled",  # time since the reference stopped / 0.5 s (0 while moving)
 )
 PRIVILEGED_NAMES = ("friction_scaled", "presliding_state_scaled", "table_minus_motor_scaled")
-OBS_LIMIT = 10.0
-
-
-def _reward_error_term(abs_error_mm: float, band_mm: float) -> float:
-    """1 inside the band; 1 − 0.5·log10(|e|/band) outside, floored at −1 (continuous, monotone)."""
-    if abs_error_mm <= band_mm:
-        return 1.0
-    return max(-1.0, 1.0 - 0.5 * math.log10(abs_error_mm / band_mm))
+SUCCESS_HOLD_S = 0.05
 
 
 class PreslidingAxisEnv(gym.Env):
@@ -154,14 +149,11 @@ class PreslidingAxisEnv(gym.Env):
         n_obs = len(OBS_NAMES) + (len(PRIVILEGED_NAMES) if self.privileged else 0)
         self.observation_space = spaces.Box(-OBS_LIMIT, OBS_LIMIT, (n_obs,), np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
-        self._p = build_params(self.axis, self.friction, self.sensors, self.controller)
-        self._s = initial_state(self._p, 200.0)
-        self._ref: Reference = settling_move(0.0 + 1.0, 200.0, hold_s=self.hold_s)
-        self._k = 0
-        self._prev_action = 0.0
-        self._in_band_steps = 0
-        self._history: list[np.ndarray] = []
         self._params_info: dict[str, Any] = {}
+        self._begin_episode(
+            build_params(self.axis, self.friction, self.sensors, self.controller),
+            settling_move(1.0, 200.0, hold_s=0.01),
+        )
 
     # -- episode set-up -------------------------------------------------------------------
     def _draw_reference(self, options: dict[str, Any]) -> Reference:
@@ -194,84 +186,44 @@ class PreslidingAxisEnv(gym.Env):
                 self.np_random, self.axis, self.friction, self.sensors, options.get("params")
             )
             ref = self._draw_reference(options)
-        self._p = build_params(axis, friction, sensors, self.controller)
+        self._begin_episode(build_params(axis, friction, sensors, self.controller), ref)
+        return self._obs.astype(np.float32), {"params": self._params_info, "distance_mm": self._move.distance_mm}
+
+    def _begin_episode(self, p: np.ndarray, ref: Reference) -> None:
+        """Arrays of one episode: state, params, padded reference, noise, episode scalars."""
+        self._p = p
         self._ref = ref
         self._move = ref.moves[ref.measured[-1]]
-        self._x_ref_ext = np.concatenate([ref.x_ref_mm, np.full(11, ref.x_ref_mm[-1])])
-        self._v_ref = np.concatenate([ref.velocity_mm_s(), [0.0]])
-        self._s = initial_state(self._p, ref.start_mm)
-        self._k = 0
-        self._prev_action = 0.0
-        self._in_band_steps = 0
-        self._history = []
-        self._clipped = 0
-        return self._obs(), {"params": self._params_info, "distance_mm": self._move.distance_mm}
+        self._x_ref_ext = np.concatenate([ref.x_ref_mm, np.full(REF_PAD, ref.x_ref_mm[-1])])
+        self._v_ref = np.concatenate([ref.velocity_mm_s(), np.zeros(REF_PAD)])
+        n = ref.n_steps
+        self._noise = self.np_random.standard_normal(n + REF_PAD) if p[L.NOISE_STD] > 0 else np.zeros(n + REF_PAD)
+        self._s = initial_state(p, ref.start_mm)
+        self._ep = new_episode_array(self.torque_scale, self.w_action, self.w_rate, self.privileged)
+        self._ep[EP_N_STEPS] = n
+        self._ep[EP_END_STEP] = self._move.end_step
+        self._obs = np.zeros(len(OBS_NAMES) + (len(PRIVILEGED_NAMES) if self.privileged else 0))
+        write_obs(self._s, self._p, self._x_ref_ext, self._v_ref, self._ep, self._obs)
+        self._history: list[np.ndarray] = []
 
     # -- stepping ---------------------------------------------------------------------------
-    def _obs(self) -> np.ndarray:
-        s, k = self._s, self._k
-        x_ref = self._x_ref_ext[k]
-        e = x_ref - (s[L.X_MEAS] if s[L.SENSOR_READY] else s[L.X_M])
-        t_stop = max(0, k - self._move.end_step) * self._ref.dt
-        o = [
-            e / 0.1,
-            s[L.V_MEAS] / 500.0,
-            self._v_ref[min(k, self._v_ref.size - 1)] / 500.0,
-            (self._x_ref_ext[k + 10] - x_ref) / 1.0,
-            s[L.U_BASE] / self.axis.torque_limit_nm,
-            self._prev_action,
-            t_stop / 0.5,
-        ]
-        if self.privileged:
-            o += [s[L.FRICTION_NM] / 0.1, s[L.FT0 + 2] / 0.1, (s[L.X_T] - s[L.X_M]) / 0.01]
-        return np.clip(np.asarray(o, dtype=np.float32), -OBS_LIMIT, OBS_LIMIT)
-
     def step(self, action):
         a_arr = np.asarray(action, dtype=np.float64).reshape(-1)
         if a_arr.size != 1 or not np.all(np.isfinite(a_arr)):
             raise ValueError(f"action must be one finite value in [-1, 1], got {action!r}")
-        a = float(a_arr[0])
-        if a < -1.0 or a > 1.0:
-            self._clipped += 1
-            a = min(1.0, max(-1.0, a))
-        s, k = self._s, self._k
-        x_ref = self._x_ref_ext[k]
-        row = np.empty(N_REC)
-        row[REC_T], row[REC_X_REF], row[REC_X_MOTOR], row[REC_X_TABLE] = s[L.TIME], x_ref, s[L.X_M], s[L.X_T]
-        row[REC_V_TABLE], row[REC_FRICTION] = s[L.V_T], s[L.FRICTION_NM]
-        noise = float(self.np_random.standard_normal()) if self._p[L.NOISE_STD] > 0 else 0.0
-        u = closed_loop_step(s, self._p, x_ref, a * self.torque_scale, noise)
-        row[REC_X_MEAS], row[REC_V_MEAS], row[REC_U_BASE], row[REC_U] = s[L.X_MEAS], s[L.V_MEAS], s[L.U_BASE], u
-        row[REC_FHAT], row[REC_V_CMD], row[REC_END_STOP] = s[L.FO_FHAT], s[L.V_CMD], s[L.END_STOP]
-        self._history.append(row)
-        self._k = min(k + 1, self._ref.n_steps - 1)
-        error = self._x_ref_ext[self._k] - s[L.X_MEAS]
-        in_band = abs(error) <= BAND_MM
-        self._in_band_steps = self._in_band_steps + 1 if in_band else 0
-        r_err = _reward_error_term(abs(error), BAND_MM)
-        r_act = -self.w_action * a * a
-        r_rate = -self.w_rate * (a - self._prev_action) ** 2
-        reward = r_err + r_act + r_rate
-        self._prev_action = a
-        terminated = bool(s[L.END_STOP] != 0.0)
-        if terminated:  # never cheaper than staying: pay the worst step for the rest
-            remaining = max(0, self._ref.n_steps - 1 - k)
-            reward += -(1.0 + self.w_action + 4 * self.w_rate + 1.0) * remaining
-        info = {
-            "position_mm": float(s[L.X_MEAS]),
-            "table_position_mm": float(s[L.X_T]),
-            "reference_mm": float(self._x_ref_ext[self._k]),
-            "error_mm": float(error),
-            "torque_nm": float(u),
-            "base_torque_nm": float(s[L.U_BASE]),
-            "residual_nm": a * self.torque_scale,
-            "friction_nm": float(s[L.FRICTION_NM]),
-            "in_band": bool(in_band),
-            "reward_terms": {"error": r_err, "action": r_act, "rate": r_rate},
-            "clipped_actions": self._clipped,
-            "is_success": bool(self._in_band_steps * self._ref.dt >= 0.05 and k >= self._move.end_step),
-        }
-        return self._obs(), float(reward), terminated, False, info
+        k = int(self._ep[EP_K])
+        row = np.empty((1, N_REC))
+        reward, terminated = env_step(
+            self._s, self._p, self._x_ref_ext, self._v_ref, self._noise, self._ep, float(a_arr[0]), self._obs, row, 0
+        )
+        self._history.append(row[0])
+        return (
+            self._obs.astype(np.float32),
+            float(reward),
+            bool(terminated),
+            False,
+            step_info(self._s, self._p, self._ep, self._x_ref_ext, k),
+        )
 
     def trajectory(self) -> np.ndarray:
         """Recorded rows so far (columns ``presliding_env.simulate.REC_*``)."""
@@ -286,3 +238,26 @@ class PreslidingAxisEnv(gym.Env):
 
     def close(self) -> None:
         self._history = []
+
+
+def step_info(s: np.ndarray, p: np.ndarray, ep: np.ndarray, x_ref: np.ndarray, k: int) -> dict[str, Any]:
+    """The per-step info dict (DESIGN.md §5 keys) from a state after :func:`env_step`."""
+    u = float(ep[EP_U])
+    return {
+        "position_mm": float(s[L.X_MEAS]),
+        "table_position_mm": float(s[L.X_T]),
+        "reference_mm": float(x_ref[int(ep[EP_K])]),
+        "error_mm": float(ep[EP_ERROR]),
+        "torque_nm": u,
+        "base_torque_nm": float(s[L.U_BASE]),
+        "residual_nm": float(ep[EP_PREV_ACTION] * ep[EP_TORQUE_SCALE]),
+        "friction_nm": float(s[L.FRICTION_NM]),
+        "in_band": bool(abs(ep[EP_ERROR]) <= BAND_MM),
+        "reward_terms": {
+            "error": float(ep[EP_R_ERROR]),
+            "action": float(ep[EP_R_ACTION]),
+            "rate": float(ep[EP_R_RATE]),
+        },
+        "clipped_actions": int(ep[EP_CLIPPED]),
+        "is_success": bool(ep[EP_IN_BAND_STEPS] * p[L.TS] >= SUCCESS_HOLD_S and k >= ep[EP_END_STEP]),
+    }

@@ -1,33 +1,56 @@
-"""Run an SB3-style policy (``predict``) on one benchmark scenario through the env."""
+"""Run an SB3-style policy (``predict``) on benchmark scenarios, all moves in one vector env.
+
+Every scenario is one sub-environment of a :class:`PreslidingAxisVectorEnv`; the policy sees
+the whole batch of observations at once (one ``predict`` call per control step), and the
+kernel records each sub-env's trajectory until its reference ends.
+"""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
-from ..simulate import Trajectory
+from ..simulate import N_REC, Trajectory
 
 
-def rollout_policy(policy: Any, scenario: Any, seed: int, env_kwargs: dict[str, Any] | None = None) -> Trajectory:
-    from .axis_env import PreslidingAxisEnv
+def rollout_policy(
+    policy: Any, scenarios: Sequence[Any], seed: int, env_kwargs: dict[str, Any] | None = None
+) -> list[Trajectory]:
+    """Deterministic rollouts of ``policy`` on ``scenarios``; sub-env i is seeded ``seed + i``.
+
+    ``policy.env_kwargs`` (if present) or ``env_kwargs`` configure the env (base controller,
+    residual limit, observation options); randomization is off — the scenario fixes the plant.
+    ``policy.normalize_obs`` (if present) is applied to observations before ``predict``.
+    """
+    from .vector_env import PreslidingAxisVectorEnv
 
     kwargs = dict(getattr(policy, "env_kwargs", None) or env_kwargs or {})
     kwargs.pop("randomize", None)
-    env = PreslidingAxisEnv(**kwargs)
-    obs, _ = env.reset(seed=seed, options={"scenario": scenario})
+    n = len(scenarios)
+    venv = PreslidingAxisVectorEnv(num_envs=n, autoreset_mode="Disabled", **kwargs)
+    n_steps = max(sc.reference.n_steps for sc in scenarios)
+    venv.record = np.zeros((n, n_steps, N_REC))
+    obs, _ = venv.reset(seed=seed, options={"scenarios": list(scenarios)})
     normalize = getattr(policy, "normalize_obs", None)
     state = None
-    start = np.ones((1,), dtype=bool)
-    for _ in range(scenario.reference.n_steps):
+    start = np.ones((n,), dtype=bool)
+    for _ in range(n_steps):
         o = normalize(obs) if normalize else obs
         action, state = policy.predict(o, state=state, episode_start=start, deterministic=True)
-        start = np.zeros((1,), dtype=bool)
-        obs, _, terminated, _, _ = env.step(np.asarray(action, dtype=np.float32).reshape(1))
-        if terminated:
+        start[:] = False
+        obs, _, terminated, truncated, _ = venv.step(np.asarray(action, dtype=np.float32).reshape(n, 1))
+        if np.all(terminated | truncated):
             break
-    rows = env.trajectory()
-    if rows.shape[0] < scenario.reference.n_steps:  # end stop: hold the last row
-        pad = np.repeat(rows[-1:], scenario.reference.n_steps - rows.shape[0], axis=0)
-        rows = np.concatenate([rows, pad])
-    return Trajectory(rows, scenario.reference, env._p, env._s.copy())
+    out = []
+    for i, sc in enumerate(scenarios):
+        m = sc.reference.n_steps
+        rows = venv.record[i, :m]
+        done = int(venv._elapsed[i])
+        if done < m:  # end stop: hold the last recorded row
+            rows[done:] = rows[done - 1]
+        e = venv.envs[i]
+        out.append(Trajectory(rows.copy(), sc.reference, e._p.copy(), e._s.copy()))
+    venv.close()
+    return out

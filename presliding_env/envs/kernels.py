@@ -1,0 +1,159 @@
+"""numba kernels of one environment step: closed loop, observation, reward, record row.
+
+The single env (``PreslidingAxisEnv``) calls :func:`env_step` for itself; the vector env calls
+:func:`vector_step`, which runs :func:`env_step` for every sub-environment in one call.  Both
+therefore produce bit-identical observations and rewards for the same episode.
+
+Per-environment episode data lives in a small float64 array ``ep`` (indices ``EP_*``); the
+reference of an episode is ``x_ref`` (padded with ``REF_PAD`` copies of the last sample) and
+``v_ref`` (reference velocity, padded with zeros).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from .. import layout as L
+from ..loop import closed_loop_step
+from ..simulate import (
+    N_REC,
+    REC_END_STOP,
+    REC_FHAT,
+    REC_FRICTION,
+    REC_T,
+    REC_U,
+    REC_U_BASE,
+    REC_V_CMD,
+    REC_V_MEAS,
+    REC_V_TABLE,
+    REC_X_MEAS,
+    REC_X_MOTOR,
+    REC_X_REF,
+    REC_X_TABLE,
+)
+
+BAND_MM = 0.01
+OBS_LIMIT = 10.0
+N_OBS = 7
+N_PRIVILEGED = 3
+REF_AHEAD_STEPS = 10
+REF_PAD = REF_AHEAD_STEPS + 1
+
+# per-episode scalars
+EP_K, EP_N_STEPS, EP_END_STEP, EP_PREV_ACTION, EP_IN_BAND_STEPS = 0, 1, 2, 3, 4
+EP_TORQUE_SCALE, EP_W_ACTION, EP_W_RATE, EP_PRIVILEGED = 5, 6, 7, 8
+# outputs of the last step, for info
+EP_ERROR, EP_U, EP_R_ERROR, EP_R_ACTION, EP_R_RATE, EP_CLIPPED = 9, 10, 11, 12, 13, 14
+N_EP = 15
+
+TERMINAL_STEP_COST_BASE = 2.0  # worst error term (−1) minus best (+1)
+
+
+@njit(cache=True)
+def reward_error_term(abs_error_mm: float) -> float:
+    """1 inside the band; 1 − 0.5·log10(|e|/band) outside, floored at −1 (continuous, monotone)."""
+    if abs_error_mm <= BAND_MM:
+        return 1.0
+    return max(-1.0, 1.0 - 0.5 * math.log10(abs_error_mm / BAND_MM))
+
+
+@njit(cache=True)
+def _clip(x: float) -> float:
+    return min(OBS_LIMIT, max(-OBS_LIMIT, x))
+
+
+@njit(cache=True)
+def write_obs(s, p, x_ref, v_ref, ep, out) -> None:
+    """Observation of the current step into ``out`` (see the env docstring's table)."""
+    k = int(ep[EP_K])
+    xr = x_ref[k]
+    x_hat = s[L.X_MEAS] if s[L.SENSOR_READY] != 0.0 else s[L.X_M]
+    t_stop = max(0.0, k - ep[EP_END_STEP]) * p[L.TS]
+    out[0] = _clip((xr - x_hat) / 0.1)
+    out[1] = _clip(s[L.V_MEAS] / 500.0)
+    out[2] = _clip(v_ref[k] / 500.0)
+    out[3] = _clip((x_ref[k + REF_AHEAD_STEPS] - xr) / 1.0)
+    out[4] = _clip(s[L.U_BASE] / p[L.U_MAX])
+    out[5] = _clip(ep[EP_PREV_ACTION])
+    out[6] = _clip(t_stop / 0.5)
+    if ep[EP_PRIVILEGED] != 0.0:
+        out[7] = _clip(s[L.FRICTION_NM] / 0.1)
+        out[8] = _clip(s[L.FT0 + 2] / 0.1)
+        out[9] = _clip((s[L.X_T] - s[L.X_M]) / 0.01)
+
+
+@njit(cache=True)
+def env_step(s, p, x_ref, v_ref, noise, ep, action: float, obs_out, rec, rec_k: int) -> tuple[float, bool]:
+    """One env step; returns (reward, terminated).  ``rec[rec_k]`` receives the record row
+    (pass ``rec_k = -1`` to skip recording).  ``action`` is finite (checked by the caller)."""
+    if action < -1.0 or action > 1.0:
+        ep[EP_CLIPPED] += 1.0
+        action = min(1.0, max(-1.0, action))
+    k = int(ep[EP_K])
+    n_steps = int(ep[EP_N_STEPS])
+    xr = x_ref[k]
+    if rec_k >= 0:
+        rec[rec_k, REC_T] = s[L.TIME]
+        rec[rec_k, REC_X_REF] = xr
+        rec[rec_k, REC_X_MOTOR] = s[L.X_M]
+        rec[rec_k, REC_X_TABLE] = s[L.X_T]
+        rec[rec_k, REC_V_TABLE] = s[L.V_T]
+        rec[rec_k, REC_FRICTION] = s[L.FRICTION_NM]
+        rec[rec_k, REC_END_STOP] = s[L.END_STOP]
+    u = closed_loop_step(s, p, xr, action * ep[EP_TORQUE_SCALE], noise[k])
+    if rec_k >= 0:
+        rec[rec_k, REC_X_MEAS] = s[L.X_MEAS]
+        rec[rec_k, REC_V_MEAS] = s[L.V_MEAS]
+        rec[rec_k, REC_U_BASE] = s[L.U_BASE]
+        rec[rec_k, REC_U] = u
+        rec[rec_k, REC_FHAT] = s[L.FO_FHAT]
+        rec[rec_k, REC_V_CMD] = s[L.V_CMD]
+    k_next = min(k + 1, n_steps - 1)
+    error = x_ref[k_next] - s[L.X_MEAS]
+    if abs(error) <= BAND_MM:
+        ep[EP_IN_BAND_STEPS] += 1.0
+    else:
+        ep[EP_IN_BAND_STEPS] = 0.0
+    prev = ep[EP_PREV_ACTION]
+    r_err = reward_error_term(abs(error))
+    r_act = -ep[EP_W_ACTION] * action * action
+    r_rate = -ep[EP_W_RATE] * (action - prev) ** 2
+    reward = r_err + r_act + r_rate
+    terminated = s[L.END_STOP] != 0.0
+    if terminated:  # never cheaper than staying: pay the worst step for every remaining one
+        remaining = max(0, n_steps - 1 - k)
+        reward -= (TERMINAL_STEP_COST_BASE + ep[EP_W_ACTION] + 4.0 * ep[EP_W_RATE]) * remaining
+    ep[EP_K] = k_next
+    ep[EP_PREV_ACTION] = action
+    ep[EP_ERROR] = error
+    ep[EP_U] = u
+    ep[EP_R_ERROR] = r_err
+    ep[EP_R_ACTION] = r_act
+    ep[EP_R_RATE] = r_rate
+    write_obs(s, p, x_ref, v_ref, ep, obs_out)
+    return reward, terminated
+
+
+@njit(cache=True, parallel=True)
+def vector_step(states, params, x_ref, v_ref, noise, ep, actions, active, obs, rewards, terminated, rec, record):
+    """:func:`env_step` for every row b with ``active[b]``; ``rec[b, k]`` rows when ``record``."""
+    for b in prange(states.shape[0]):
+        if not active[b]:
+            continue
+        rec_k = int(ep[b, EP_K]) if record else -1
+        r, t = env_step(states[b], params[b], x_ref[b], v_ref[b], noise[b], ep[b], actions[b], obs[b], rec[b], rec_k)
+        rewards[b] = r
+        terminated[b] = t
+
+
+def new_episode_array(torque_scale: float, w_action: float, w_rate: float, privileged: bool) -> np.ndarray:
+    ep = np.zeros(N_EP)
+    ep[EP_TORQUE_SCALE], ep[EP_W_ACTION], ep[EP_W_RATE] = torque_scale, w_action, w_rate
+    ep[EP_PRIVILEGED] = 1.0 if privileged else 0.0
+    return ep
+
+
+NO_RECORD = np.zeros((1, N_REC))

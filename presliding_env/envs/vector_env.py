@@ -1,0 +1,229 @@
+"""Native batched vector env: all sub-environments step in one numba call.
+
+Each sub-environment is a :class:`PreslidingAxisEnv` used only to set episodes up (its own
+``np_random``, reference and parameter draws); its state, parameters and reference live in
+rows of the stacked arrays that :func:`presliding_env.envs.kernels.vector_step` advances.
+Seeding follows gymnasium: ``reset(seed=s)`` seeds sub-env i with ``s + i``, so sub-env i
+reproduces ``PreslidingAxisEnv`` reset with seed ``s + i`` exactly (tested in lockstep).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from .. import layout as L
+from .._validate import check_int
+from ..simulate import N_REC
+from .axis_env import PreslidingAxisEnv, step_info
+from .kernels import EP_END_STEP, EP_ERROR, EP_IN_BAND_STEPS, EP_K, EP_U, N_EP, REF_PAD, vector_step
+
+
+class PreslidingAxisVectorEnv(VectorEnv):
+    """``num_envs`` copies of :class:`PreslidingAxisEnv` stepped together in numba.
+
+    ``max_episode_steps`` truncates like gymnasium's TimeLimit.  ``autoreset_mode`` is
+    ``"NextStep"`` (gymnasium default), ``"SameStep"`` (``final_obs`` / ``final_info`` in info,
+    used by the SB3 adapter) or ``"Disabled"``.  Every other keyword goes to the single env.
+    ``info`` holds arrays (one entry per sub-env) of ``position_mm``, ``table_position_mm``,
+    ``reference_mm``, ``error_mm``, ``torque_nm``, ``base_torque_nm``, ``friction_nm``,
+    ``in_band``, ``is_success`` and, on reset, ``distance_mm``.
+    """
+
+    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        max_episode_steps: int | None = None,
+        autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
+        **env_kwargs: Any,
+    ) -> None:
+        self.num_envs = check_int("PreslidingAxisVectorEnv", "num_envs", num_envs, 1, 1_000_000)
+        if max_episode_steps is not None:
+            check_int("PreslidingAxisVectorEnv", "max_episode_steps", max_episode_steps, 1, 10**9)
+        self.max_episode_steps = max_episode_steps
+        modes = [m.value for m in AutoresetMode]
+        if isinstance(autoreset_mode, str) and autoreset_mode not in modes:
+            raise ValueError(f"PreslidingAxisVectorEnv: autoreset_mode={autoreset_mode!r} is unknown; choose {modes}")
+        self.autoreset_mode = AutoresetMode(autoreset_mode)
+        self.metadata = {**self.metadata, "autoreset_mode": self.autoreset_mode}
+        env_kwargs.pop("render_mode", None)
+        self.envs = [PreslidingAxisEnv(**env_kwargs) for _ in range(self.num_envs)]
+        self.single_observation_space = self.envs[0].observation_space
+        self.single_action_space = self.envs[0].action_space
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        n = self.num_envs
+        n_obs = self.envs[0]._obs.size
+        self._states = np.zeros((n, L.N_STATE))
+        self._params = np.zeros((n, L.N_PARAMS))
+        self._ep = np.zeros((n, N_EP))
+        self._width = 0
+        self._x_ref = np.zeros((n, 0))
+        self._v_ref = np.zeros((n, 0))
+        self._noise = np.zeros((n, 0))
+        self._obs = np.zeros((n, n_obs))
+        self._rewards = np.zeros(n)
+        self._terminated = np.zeros(n, dtype=np.bool_)
+        self._truncated = np.zeros(n, dtype=np.bool_)
+        self._elapsed = np.zeros(n, dtype=np.int64)
+        self._limit = np.full(n, max_episode_steps or np.iinfo(np.int64).max, dtype=np.int64)
+        self._autoreset = np.zeros(n, dtype=np.bool_)
+        self._active = np.ones(n, dtype=np.bool_)
+        self._no_rec = np.zeros((n, 1, N_REC))
+        self.record: np.ndarray | None = None  # (n, steps, N_REC) when recording (benchmark)
+
+    # -- episode set-up -----------------------------------------------------------------------
+    def _ensure_width(self, width: int) -> None:
+        if width <= self._width:
+            return
+        n = self.num_envs
+        for name in ("_x_ref", "_v_ref", "_noise"):
+            old = getattr(self, name)
+            new = np.zeros((n, width))
+            new[:, : old.shape[1]] = old
+            setattr(self, name, new)
+        self._width = width
+        for i in range(n):
+            self._bind(i)
+
+    def _bind(self, i: int) -> None:
+        """Copy sub-env i's fresh episode into row i and make its arrays views of the rows."""
+        e = self.envs[i]
+        m = e._x_ref_ext.size
+        self._x_ref[i, :m], self._x_ref[i, m:] = e._x_ref_ext, e._x_ref_ext[-1]
+        self._v_ref[i, :m], self._v_ref[i, m:] = e._v_ref, 0.0
+        self._noise[i, :m], self._noise[i, m:] = e._noise, 0.0
+        if e._s.base is not self._states:
+            self._states[i], self._params[i], self._ep[i], self._obs[i] = e._s, e._p, e._ep, e._obs
+            e._s, e._p, e._ep, e._obs = self._states[i], self._params[i], self._ep[i], self._obs[i]
+        e._x_ref_ext, e._v_ref, e._noise = self._x_ref[i], self._v_ref[i], self._noise[i]
+
+    def _reset_one(self, i: int, seed: int | None, options: dict[str, Any] | None) -> dict[str, Any]:
+        e = self.envs[i]
+        _, info = e.reset(seed=seed, options=options)
+        self._elapsed[i] = 0
+        scenario = (options or {}).get("scenario")
+        self._limit[i] = scenario.reference.n_steps if scenario is not None else (self.max_episode_steps or 2**62)
+        if e._x_ref_ext.size > self._width:
+            self._ensure_width(e._x_ref_ext.size + REF_PAD)
+        else:
+            self._bind(i)
+        return info
+
+    def reset(self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None):
+        """Reset all sub-envs (or those in ``options["reset_mask"]``); seeds ``seed + i``.
+
+        ``options["scenarios"]`` (a list of benchmark scenarios, one per sub-env) fixes each
+        episode exactly; other options go to every sub-env's reset.
+        """
+        super().reset(seed=None)
+        n = self.num_envs
+        seeds = [None] * n if seed is None else ([seed + i for i in range(n)] if isinstance(seed, int) else list(seed))
+        if len(seeds) != n:
+            raise ValueError(f"reset: seed list has length {len(seeds)}, num_envs={n}")
+        options = dict(options or {})
+        mask = np.asarray(options.pop("reset_mask", np.ones(n, dtype=np.bool_)), dtype=np.bool_)
+        if mask.shape != (n,):
+            raise ValueError(f"reset: options['reset_mask'] must have shape ({n},), got {mask.shape}")
+        scenarios = options.pop("scenarios", None)
+        if scenarios is not None and len(scenarios) != n:
+            raise ValueError(f"reset: options['scenarios'] has {len(scenarios)} entries, num_envs={n}")
+        distances = np.zeros(n)
+        for i in np.flatnonzero(mask):
+            opt = {**options, "scenario": scenarios[i]} if scenarios is not None else options
+            distances[i] = self._reset_one(int(i), seeds[i], opt)["distance_mm"]
+        self._terminated[mask] = False
+        self._truncated[mask] = False
+        self._autoreset[mask] = False
+        info = {"distance_mm": distances, "_distance_mm": mask.copy()}
+        return self._obs.astype(np.float32), info
+
+    # -- stepping -------------------------------------------------------------------------------
+    def step(self, actions):
+        a = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, -1)
+        if a.shape[1] != 1 or not np.all(np.isfinite(a)):
+            raise ValueError(f"actions must be {self.num_envs} finite values in [-1, 1], got shape {np.shape(actions)}")
+        a = a[:, 0].copy()
+        if self.autoreset_mode == AutoresetMode.NEXT_STEP and self._autoreset.any():
+            resetting = self._autoreset.copy()
+            for i in np.flatnonzero(resetting):
+                self._reset_one(int(i), None, None)
+        else:
+            resetting = np.zeros(self.num_envs, dtype=np.bool_)
+        np.logical_not(resetting, out=self._active)
+        if self.autoreset_mode == AutoresetMode.DISABLED:  # finished episodes stay frozen until reset
+            self._active &= ~(self._terminated | self._truncated)
+        rec = self.record if self.record is not None else self._no_rec
+        vector_step(
+            self._states,
+            self._params,
+            self._x_ref,
+            self._v_ref,
+            self._noise,
+            self._ep,
+            a,
+            self._active,
+            self._obs,
+            self._rewards,
+            self._terminated,
+            rec,
+            self.record is not None,
+        )
+        self._elapsed[self._active] += 1
+        self._truncated = np.where(self._active, self._elapsed >= self._limit, self._truncated)
+        self._rewards[~self._active] = 0.0
+        if self.autoreset_mode != AutoresetMode.DISABLED:
+            self._terminated[~self._active] = False
+            self._truncated[~self._active] = False
+        done = self._terminated | self._truncated
+        info = self._info(self._active)
+        if self.autoreset_mode == AutoresetMode.SAME_STEP and done.any():
+            info["final_obs"] = np.where(done[:, None], self._obs, 0.0).astype(np.float32)
+            info["_final_obs"] = done.copy()
+            info["final_info"] = self._info(done)
+            info["_final_info"] = done.copy()
+            for i in np.flatnonzero(done):
+                self._reset_one(int(i), None, None)
+        self._autoreset = done.copy() if self.autoreset_mode == AutoresetMode.NEXT_STEP else np.zeros_like(done)
+        return (
+            self._obs.astype(np.float32),
+            self._rewards.copy(),
+            self._terminated.copy(),
+            self._truncated.copy(),
+            info,
+        )
+
+    def _info(self, mask: np.ndarray) -> dict[str, Any]:
+        s, ep, dt = self._states, self._ep, self._params[:, L.TS]
+        k = ep[:, EP_K].astype(np.int64)
+        info: dict[str, Any] = {
+            "position_mm": s[:, L.X_MEAS].copy(),
+            "table_position_mm": s[:, L.X_T].copy(),
+            "reference_mm": self._x_ref[np.arange(self.num_envs), k],
+            "error_mm": ep[:, EP_ERROR].copy(),
+            "torque_nm": ep[:, EP_U].copy(),
+            "base_torque_nm": s[:, L.U_BASE].copy(),
+            "friction_nm": s[:, L.FRICTION_NM].copy(),
+            "in_band": np.abs(ep[:, EP_ERROR]) <= 0.01,
+            "is_success": (ep[:, EP_IN_BAND_STEPS] * dt >= 0.05) & (k >= ep[:, EP_END_STEP]),
+        }
+        for key in list(info):
+            info["_" + key] = mask.copy()
+        return info
+
+    def single_info(self, i: int) -> dict[str, Any]:
+        """Sub-env i's last step info as the single env reports it (with reward terms)."""
+        e = self.envs[i]
+        return step_info(e._s, e._p, e._ep, e._x_ref_ext, int(e._ep[EP_K]) - 1)
+
+    def close_extras(self, **kwargs: Any) -> None:
+        self.envs = []
+
+
+__all__ = ["PreslidingAxisVectorEnv", "spaces"]

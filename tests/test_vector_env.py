@@ -1,0 +1,118 @@
+"""Native vector env: make_vec wiring, lockstep equality with SyncVectorEnv, autoreset modes."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.vector import AutoresetMode
+
+import presliding_env  # noqa: F401
+from presliding_env.envs.vector_env import PreslidingAxisVectorEnv
+
+
+def _pair(env_id, n, **kw):
+    vec = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", **kw)
+    sync = gym.make_vec(env_id, num_envs=n, vectorization_mode="sync", **kw)
+    return vec, sync
+
+
+def test_make_vec_returns_native_vector_env():
+    vec = gym.make_vec("PreslidingAxis-v0", num_envs=3, vectorization_mode="vector_entry_point")
+    assert isinstance(vec.unwrapped, PreslidingAxisVectorEnv)
+    assert vec.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
+    assert vec.observation_space.shape == (3, 7) and vec.action_space.shape == (3, 1)
+    assert vec.unwrapped.max_episode_steps == 1400
+
+
+@pytest.mark.parametrize(
+    "env_id,kw",
+    [
+        ("PreslidingAxis-v0", {"max_episode_steps": 250}),
+        ("PreslidingAxisFFFO-v0", {"randomize": "wide", "max_episode_steps": 180, "privileged": True}),
+        ("PreslidingAxisTorque-v0", {"max_episode_steps": 120}),
+    ],
+)
+def test_lockstep_with_sync_vector_env(env_id, kw):
+    """Same seed, same actions: the native vector env equals gymnasium's SyncVectorEnv of
+    single envs bit for bit, through several NEXT_STEP autoresets (with noise and DR)."""
+    vec, sync = _pair(env_id, 4, **kw)
+    o1, _ = vec.reset(seed=11)
+    o2, _ = sync.reset(seed=11)
+    np.testing.assert_array_equal(o1, o2)
+    rng = np.random.default_rng(0)
+    n_done = 0
+    for _ in range(600):
+        a = rng.uniform(-1.2, 1.2, (4, 1)).astype(np.float32)
+        r1, r2 = vec.step(a), sync.step(a)
+        for x, y in zip(r1[:4], r2[:4], strict=True):
+            np.testing.assert_array_equal(x, y)
+        if "error_mm" in r2[4]:
+            m = r2[4]["_error_mm"]
+            np.testing.assert_array_equal(r1[4]["error_mm"][m], r2[4]["error_mm"][m])
+        n_done += int(np.sum(r1[2] | r1[3]))
+    assert n_done >= 8  # autoresets really happened
+
+
+def test_per_env_seeding_and_reproducibility():
+    env = PreslidingAxisVectorEnv(num_envs=3, max_episode_steps=50)
+    _, info = env.reset(seed=5)
+    d1 = info["distance_mm"].copy()
+    assert len(set(np.round(d1, 9))) == 3  # each sub-env draws its own move
+    _, info = env.reset(seed=5)
+    np.testing.assert_array_equal(info["distance_mm"], d1)
+    single = gym.make("PreslidingAxis-v0")
+    _, sinfo = single.reset(seed=6)
+    assert sinfo["distance_mm"] == d1[1]
+
+
+def test_same_step_autoreset_reports_final_obs():
+    env = PreslidingAxisVectorEnv(num_envs=2, max_episode_steps=5, autoreset_mode="SameStep")
+    env.reset(seed=0)
+    for _ in range(5):
+        obs, _, term, trunc, info = env.step(np.zeros((2, 1), np.float32))
+    assert trunc.all() and not term.any()
+    assert info["final_obs"].shape == (2, 7) and info["_final_obs"].all()
+    assert not np.array_equal(info["final_obs"], obs)  # obs is already the new episode's first
+    obs2, _, _, trunc2, _ = env.step(np.zeros((2, 1), np.float32))
+    assert not trunc2.any()
+
+
+def test_disabled_autoreset_freezes_finished_envs():
+    env = PreslidingAxisVectorEnv(num_envs=2, max_episode_steps=3, autoreset_mode="Disabled")
+    env.reset(seed=0)
+    for _ in range(3):
+        obs, *_ = env.step(np.zeros((2, 1), np.float32))
+    obs_after, r, _, trunc, _ = env.step(np.ones((2, 1), np.float32))
+    np.testing.assert_array_equal(obs_after, obs)
+    assert trunc.all() and np.all(r == 0)
+
+
+def test_bad_vector_arguments():
+    with pytest.raises(ValueError, match="num_envs"):
+        PreslidingAxisVectorEnv(num_envs=0)
+    with pytest.raises(ValueError, match="autoreset_mode"):
+        PreslidingAxisVectorEnv(num_envs=1, autoreset_mode="sometimes")
+    env = PreslidingAxisVectorEnv(num_envs=2)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="finite"):
+        env.step(np.array([[0.0], [np.nan]], np.float32))
+
+
+def test_sb3_adapter_terminal_observation_and_training():
+    pytest.importorskip("stable_baselines3")
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    from presliding_env.sb3 import SB3VecEnv
+
+    venv = SB3VecEnv("PreslidingAxis-v0", n_envs=4, max_episode_steps=20)
+    venv.seed(3)
+    first = venv.reset()
+    for _ in range(20):
+        obs, rew, done, infos = venv.step(np.zeros((4, 1), np.float32))
+    assert done.all() and rew.dtype == np.float32
+    assert all(i["TimeLimit.truncated"] and i["terminal_observation"].shape == (7,) for i in infos)
+    venv.seed(3)
+    np.testing.assert_array_equal(venv.reset(), first)  # SB3 seeding reaches the sub-envs
+    model = PPO("MlpPolicy", VecMonitor(venv), n_steps=32, batch_size=64, n_epochs=1, seed=0)
+    model.learn(256)
+    assert model.num_timesteps >= 256
