@@ -8,8 +8,7 @@ import time
 from pathlib import Path
 
 from presliding_env.benchmark import SUITES, evaluate, summarize
-
-from .report import format_table, plot_settling_vs_distance, write_csv, write_json
+from presliding_env.report import format_table, plot_settling_vs_distance, write_csv, write_json
 
 CONTROLLERS = ("p-pi", "pi-pi", "p-pi-fffo")
 

@@ -10,8 +10,7 @@ import numpy as np
 import presliding_env as pe
 from presliding_env import analysis as A
 from presliding_env.benchmark import evaluate, summarize
-
-from .report import format_table
+from presliding_env.report import format_table
 
 
 def _plt():

@@ -49,7 +49,10 @@ def main() -> None:
     code = "import time;t=time.perf_counter();import presliding_env as pe;pe.simulate(pe.settling_move(0.1,hold_s=0.01),'p-pi-fffo');print(time.perf_counter()-t)"
     cached = float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True).stdout)
     cold = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, env={**__import__("os").environ, "NUMBA_CACHE_DIR": __import__("tempfile").mkdtemp()}
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        env={**__import__("os").environ, "NUMBA_CACHE_DIR": __import__("tempfile").mkdtemp()},
     )
     print("default axis: two-mass, 2SEP, P-PI-FFFO, 20 sub-steps per 500 µs period")
     print(f"numba single trajectory : {single:12,.0f} control steps/s")

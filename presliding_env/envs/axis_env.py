@@ -43,7 +43,7 @@ OBS_NAMES = (
     "ref_ahead_scaled",  # (x_ref[k+10] − x_ref[k]) / 1 mm: where the reference goes in 5 ms
     "base_torque_scaled",  # base controller output / torque limit
     "previous_action",  # last action in [−1, 1]
-    "time_since_stop_scaled",  # time since the reference stopped / 0.5 s (0 while moving)
+    "time_since_stop_scaled",  # min(time since the reference stopped, 0.1 s) / 0.1 s (0 while moving)
 )
 PRIVILEGED_NAMES = ("friction_scaled", "presliding_state_scaled", "table_minus_motor_scaled")
 SUCCESS_HOLD_S = 0.05
@@ -75,7 +75,7 @@ class PreslidingAxisEnv(gym.Env):
     3     ref_ahead_scaled           (x_ref[k+10] − x_ref[k]) / 1 mm
     4     base_torque_scaled         base controller output / torque limit
     5     previous_action            last action
-    6     time_since_stop_scaled     time since the reference stopped / 0.5 s
+    6     time_since_stop_scaled     min(time since the reference stopped, 0.1 s) / 0.1 s
     7*    friction_scaled            true table friction / 0.1 Nm  (privileged)
     8*    presliding_state_scaled    first friction state slot after F, v / 0.1
     9*    table_minus_motor_scaled   (x_t − x_m) / backlash scale 0.01 mm
@@ -83,7 +83,7 @@ class PreslidingAxisEnv(gym.Env):
 
     ## Rewards
     ``r = r_e − w_action·a² − w_rate·(a − a_prev)²`` with
-    ``r_e = 1`` if |e| ≤ 0.01 mm else ``max(−1, 1 − 0.5·log10(|e|/0.01 mm))`` on the measured
+    ``r_e = 1`` if |e| ≤ 0.01 mm else ``max(−1, −0.5·log10(|e|/0.01 mm))`` on the measured
     error e.  Terms in ``info["reward_terms"]``.  An end-stop termination costs the worst
     per-step reward for every remaining step, so it is never cheaper than staying.
 
@@ -93,8 +93,10 @@ class PreslidingAxisEnv(gym.Env):
     history), ``{"params": {...}}`` the plant parameters (as reported in ``info["params"]``).
 
     ## Episode End
-    ``terminated`` when the table hits an end stop; ``truncated`` by ``max_episode_steps``
-    (TimeLimit).  ``info["is_success"]``: inside the band for the last 50 ms.
+    ``terminated`` when the table hits an end stop; ``truncated`` on the step that uses the
+    reference's last sample (the end of the move's hold window, ``hold_s`` after the stop) or
+    by ``max_episode_steps`` (TimeLimit, a safety limit).  ``info["is_success"]``: inside the
+    band for the last 50 ms.
 
     ## Arguments
     ``base_controller`` ("p-pi", "pi-pi", "p-pi-fffo", "none"), ``friction`` (name, params or
@@ -213,7 +215,7 @@ class PreslidingAxisEnv(gym.Env):
             raise ValueError(f"action must be one finite value in [-1, 1], got {action!r}")
         k = int(self._ep[EP_K])
         row = np.empty((1, N_REC))
-        reward, terminated = env_step(
+        reward, terminated, reference_done = env_step(
             self._s, self._p, self._x_ref_ext, self._v_ref, self._noise, self._ep, float(a_arr[0]), self._obs, row, 0
         )
         self._history.append(row[0])

@@ -50,14 +50,18 @@ EP_ERROR, EP_U, EP_R_ERROR, EP_R_ACTION, EP_R_RATE, EP_CLIPPED = 9, 10, 11, 12, 
 N_EP = 15
 
 TERMINAL_STEP_COST_BASE = 2.0  # worst error term (−1) minus best (+1)
+TIME_SINCE_STOP_SCALE_S = 0.1  # the time-since-stop observation saturates at 1 after this
 
 
 @njit(cache=True)
 def reward_error_term(abs_error_mm: float) -> float:
-    """1 inside the band; 1 − 0.5·log10(|e|/band) outside, floored at −1 (continuous, monotone)."""
+    """+1 inside the band; −0.5·log10(|e|/band) outside, floored at −1.
+
+    Monotone in |e|; the unit step at the band edge makes "just outside" clearly worse than
+    "inside" (a continuous reward barely separates 9 µm from 12 µm)."""
     if abs_error_mm <= BAND_MM:
         return 1.0
-    return max(-1.0, 1.0 - 0.5 * math.log10(abs_error_mm / BAND_MM))
+    return max(-1.0, -0.5 * math.log10(abs_error_mm / BAND_MM))
 
 
 @njit(cache=True)
@@ -78,7 +82,7 @@ def write_obs(s, p, x_ref, v_ref, ep, out) -> None:
     out[3] = _clip((x_ref[k + REF_AHEAD_STEPS] - xr) / 1.0)
     out[4] = _clip(s[L.U_BASE] / p[L.U_MAX])
     out[5] = _clip(ep[EP_PREV_ACTION])
-    out[6] = _clip(t_stop / 0.5)
+    out[6] = min(t_stop, TIME_SINCE_STOP_SCALE_S) / TIME_SINCE_STOP_SCALE_S
     if ep[EP_PRIVILEGED] != 0.0:
         out[7] = _clip(s[L.FRICTION_NM] / 0.1)
         out[8] = _clip(s[L.FT0 + 2] / 0.1)
@@ -86,9 +90,11 @@ def write_obs(s, p, x_ref, v_ref, ep, out) -> None:
 
 
 @njit(cache=True)
-def env_step(s, p, x_ref, v_ref, noise, ep, action: float, obs_out, rec, rec_k: int) -> tuple[float, bool]:
-    """One env step; returns (reward, terminated).  ``rec[rec_k]`` receives the record row
-    (pass ``rec_k = -1`` to skip recording).  ``action`` is finite (checked by the caller)."""
+def env_step(s, p, x_ref, v_ref, noise, ep, action: float, obs_out, rec, rec_k: int) -> tuple[float, bool, bool]:
+    """One env step; returns (reward, terminated, reference_done).  ``reference_done`` is true
+    on the step that uses the reference's last sample (the end of the hold window).
+    ``rec[rec_k]`` receives the record row (``rec_k = -1``: no recording).  ``action`` is
+    finite (checked by the caller)."""
     if action < -1.0 or action > 1.0:
         ep[EP_CLIPPED] += 1.0
         action = min(1.0, max(-1.0, action))
@@ -126,6 +132,7 @@ def env_step(s, p, x_ref, v_ref, noise, ep, action: float, obs_out, rec, rec_k: 
     if terminated:  # never cheaper than staying: pay the worst step for every remaining one
         remaining = max(0, n_steps - 1 - k)
         reward -= (TERMINAL_STEP_COST_BASE + ep[EP_W_ACTION] + 4.0 * ep[EP_W_RATE]) * remaining
+    reference_done = k == n_steps - 1
     ep[EP_K] = k_next
     ep[EP_PREV_ACTION] = action
     ep[EP_ERROR] = error
@@ -134,19 +141,22 @@ def env_step(s, p, x_ref, v_ref, noise, ep, action: float, obs_out, rec, rec_k: 
     ep[EP_R_ACTION] = r_act
     ep[EP_R_RATE] = r_rate
     write_obs(s, p, x_ref, v_ref, ep, obs_out)
-    return reward, terminated
+    return reward, terminated, reference_done
 
 
 @njit(cache=True, parallel=True)
-def vector_step(states, params, x_ref, v_ref, noise, ep, actions, active, obs, rewards, terminated, rec, record):
+def vector_step(
+    states, params, x_ref, v_ref, noise, ep, actions, active, obs, rewards, terminated, ref_done, rec, record
+):
     """:func:`env_step` for every row b with ``active[b]``; ``rec[b, k]`` rows when ``record``."""
     for b in prange(states.shape[0]):
         if not active[b]:
             continue
         rec_k = int(ep[b, EP_K]) if record else -1
-        r, t = env_step(states[b], params[b], x_ref[b], v_ref[b], noise[b], ep[b], actions[b], obs[b], rec[b], rec_k)
+        r, t, d = env_step(states[b], params[b], x_ref[b], v_ref[b], noise[b], ep[b], actions[b], obs[b], rec[b], rec_k)
         rewards[b] = r
         terminated[b] = t
+        ref_done[b] = d
 
 
 def new_episode_array(torque_scale: float, w_action: float, w_rate: float, privileged: bool) -> np.ndarray:

@@ -71,6 +71,7 @@ class PreslidingAxisVectorEnv(VectorEnv):
         self._rewards = np.zeros(n)
         self._terminated = np.zeros(n, dtype=np.bool_)
         self._truncated = np.zeros(n, dtype=np.bool_)
+        self._ref_done = np.zeros(n, dtype=np.bool_)
         self._elapsed = np.zeros(n, dtype=np.int64)
         self._limit = np.full(n, max_episode_steps or np.iinfo(np.int64).max, dtype=np.int64)
         self._autoreset = np.zeros(n, dtype=np.bool_)
@@ -108,8 +109,6 @@ class PreslidingAxisVectorEnv(VectorEnv):
         e = self.envs[i]
         _, info = e.reset(seed=seed, options=options)
         self._elapsed[i] = 0
-        scenario = (options or {}).get("scenario")
-        self._limit[i] = scenario.reference.n_steps if scenario is not None else (self.max_episode_steps or 2**62)
         if e._x_ref_ext.size > self._width:
             self._ensure_width(e._x_ref_ext.size + REF_PAD)
         else:
@@ -172,11 +171,13 @@ class PreslidingAxisVectorEnv(VectorEnv):
             self._obs,
             self._rewards,
             self._terminated,
+            self._ref_done,
             rec,
             self.record is not None,
         )
         self._elapsed[self._active] += 1
-        self._truncated = np.where(self._active, self._elapsed >= self._limit, self._truncated)
+        ending = (self._ref_done & ~self._terminated) | (self._elapsed >= self._limit)
+        self._truncated = np.where(self._active, ending, self._truncated)
         self._rewards[~self._active] = 0.0
         if self.autoreset_mode != AutoresetMode.DISABLED:
             self._terminated[~self._active] = False

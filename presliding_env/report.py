@@ -1,4 +1,4 @@
-"""Tables, files and plots for benchmark records (shared by ``benchmark`` and ``reproduce``)."""
+"""Tables, JSON/CSV files and plots of benchmark records (shared by the baselines and agents CLIs)."""
 
 from __future__ import annotations
 
@@ -39,14 +39,7 @@ def write_csv(path: Path, records: list[dict[str, Any]]) -> None:
         w.writerows(records)
 
 
-def plot_settling_vs_distance(path: Path, records: list[dict[str, Any]], title: str = "") -> None:
-    """Settling time against |move distance| per controller (never-settled drawn at the top)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(7, 4.2))
+def _scatter_settling(ax: Any, records: list[dict[str, Any]], title: str) -> None:
     tmax = max([r["settling_time_s"] or 0 for r in records] + [0.01]) * 1.3
     for c in dict.fromkeys(r["controller"] for r in records):
         rs = [r for r in records if r["controller"] == c]
@@ -58,9 +51,27 @@ def plot_settling_vs_distance(path: Path, records: list[dict[str, Any]], title: 
     ax.set_xscale("log")
     ax.set_xlabel("|move distance| [mm]")
     ax.set_ylabel("settling time into ±0.01 mm [ms]")
-    ax.set_title(title or "settling time vs move distance")
+    ax.set_title(title)
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend()
+    ax.legend(fontsize=8)
+
+
+def plot_settling_vs_distance(path: Path, records: list[dict[str, Any]], title: str = "") -> None:
+    """Settling time against |move distance| per controller (never-settled drawn at the top)."""
+    plot_settling_panels(path, {title or "settling time vs move distance": records})
+
+
+def plot_settling_panels(path: Path, panels: dict[str, list[dict[str, Any]]]) -> None:
+    """One settling-time-vs-distance panel per entry (title → records), side by side."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    n = len(panels)
+    fig, axes = plt.subplots(1, n, figsize=(6.2 * n, 4.2), squeeze=False)
+    for ax, (title, records) in zip(axes[0], panels.items(), strict=True):
+        _scatter_settling(ax, records, title)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)

@@ -1,0 +1,173 @@
+"""python -m agents {train,evaluate,compare,curves} — learned residual compensators (see --help)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from presliding_env.benchmark import SUITES
+
+from .config import ALGOS, ConfigError
+
+DEFAULT_ENV = "PreslidingAxis-v0"
+
+
+def parse_seeds(text: str) -> list[int]:
+    """'0-4' → [0..4]; '1,3,7' → [1, 3, 7]."""
+    try:
+        if "-" in text:
+            a, b = text.split("-", 1)
+            seeds = list(range(int(a), int(b) + 1))
+        else:
+            seeds = [int(x) for x in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: use a range like 0-4 or a list like 0,2,5") from None
+    if not seeds or min(seeds) < 0:
+        raise argparse.ArgumentTypeError(f"{text!r}: need at least one seed ≥ 0")
+    return seeds
+
+
+def parse_suites(text: str) -> list[str]:
+    names = [s.strip() for s in text.split(",") if s.strip()]
+    bad = [s for s in names if s not in SUITES]
+    if bad or not names:
+        raise argparse.ArgumentTypeError(f"unknown suite(s) {bad}; choose from {','.join(SUITES)}")
+    return names
+
+
+def positive_int(text: str) -> int:
+    try:
+        v = int(float(text))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} must be ≥ 1")
+    return v
+
+
+def _threads(n: int | None) -> None:
+    if n:
+        import torch
+
+        torch.set_num_threads(n)
+
+
+def cmd_train(args: argparse.Namespace) -> int:
+    import gymnasium as gym
+
+    import presliding_env  # noqa: F401
+
+    from .train import train
+
+    if args.env.split(":", 1)[-1] not in gym.registry:
+        raise ConfigError(f"--env {args.env!r} is not a registered presliding_env id")
+    _threads(args.threads)
+    out = args.out or Path("runs") / f"{args.algo}-{args.env.split(':')[-1]}-seed{args.seed}"
+    run_dir = train(
+        args.algo,
+        args.env,
+        out,
+        timesteps=args.timesteps,
+        seed=args.seed,
+        n_envs=args.n_envs,
+        hyperparams=args.hyperparams,
+        env_kwargs=args.env_kwargs,
+        resume=args.resume,
+        progress_bar=not args.no_progress,
+        verbose=args.verbose,
+    )
+    print(f"saved {run_dir}/model.zip (best: {run_dir}/best_model.zip)")
+    return 0
+
+
+def cmd_evaluate(args: argparse.Namespace) -> int:
+    from .compare import load_agent, run_compare
+
+    agent = load_agent(args.model, env_id=args.env, prefer_best=not args.final)
+    run_compare([agent], [args.suite], args.seeds, args.size, args.json, args.plot)
+    return 0
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    from .compare import load_agents, run_compare, zoo_models
+
+    paths = args.models or zoo_models()
+    if not paths:
+        raise ConfigError("no --models given and agents/zoo/ holds no shipped model")
+    run_compare(load_agents(paths), args.suites, args.seeds, args.size, args.json, args.plot)
+    return 0
+
+
+def cmd_curves(args: argparse.Namespace) -> int:
+    from .curves import plot_learning_curves
+
+    plot_learning_curves(args.runs, args.out)
+    print(f"wrote {args.out}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m agents", description=__doc__)
+    sub = p.add_subparsers(dest="command", required=True)
+
+    t = sub.add_parser("train", help="train a residual agent (SB3) with checkpoints, tensorboard, evaluation")
+    t.add_argument("--algo", choices=ALGOS, default="sac", help="algorithm (default sac)")
+    t.add_argument("--env", default=DEFAULT_ENV, help=f"registered env id (default {DEFAULT_ENV})")
+    t.add_argument("--env-kwargs", nargs="*", default=[], metavar="K=V", help="env keyword overrides (YAML values)")
+    t.add_argument(
+        "--hyperparams", nargs="*", default=[], metavar="K=V", help="override keys of agents/configs/<algo>.yml"
+    )
+    t.add_argument("--timesteps", type=positive_int, help="total env steps (default: config n_timesteps)")
+    t.add_argument("--seed", type=int, default=0, help="seed of model and envs (default 0)")
+    t.add_argument("--n-envs", type=positive_int, help="parallel envs in the native vector env (default: config)")
+    t.add_argument("--out", type=Path, help="run directory (default runs/<algo>-<env>-seed<seed>)")
+    t.add_argument("--resume", action="store_true", help="continue the run in --out from its last checkpoint")
+    t.add_argument("--threads", type=positive_int, help="torch threads (default: torch's choice)")
+    t.add_argument("--no-progress", action="store_true", help="no progress bar")
+    t.add_argument("--verbose", type=int, default=0, help="SB3 verbosity (0, 1, 2)")
+    t.set_defaults(func=cmd_train)
+
+    e = sub.add_parser("evaluate", help="benchmark one model next to P-PI and P-PI-FFFO")
+    e.add_argument("--model", type=Path, required=True, help="run/zoo directory or model zip")
+    e.add_argument("--env", help="fail unless the model was trained on this env id")
+    e.add_argument("--final", action="store_true", help="use model.zip rather than best_model.zip")
+    e.add_argument("--suite", choices=SUITES, default="settle", help="scenario suite (default settle)")
+    e.add_argument("--seeds", type=parse_seeds, default=[0], help="e.g. 0-4 or 0,3 (default 0)")
+    e.add_argument("--size", choices=("full", "reduced"), default="full", help="reduced: fewer distances")
+    e.add_argument("--json", type=Path, help="write records + summary as JSON")
+    e.add_argument("--plot", type=Path, help="write settling time vs distance PNG")
+    e.set_defaults(func=cmd_evaluate)
+
+    c = sub.add_parser("compare", help="headline table: P-PI, P-PI-FFFO and the shipped agents on all suites")
+    c.add_argument("--models", nargs="*", type=Path, help="agent directories (default: every agents/zoo/* model)")
+    c.add_argument("--suites", type=parse_suites, default=list(SUITES), help="comma list (default paper,settle,robust)")
+    c.add_argument("--seeds", type=parse_seeds, default=[0], help="e.g. 0-4 (default 0)")
+    c.add_argument("--size", choices=("full", "reduced"), default="full", help="reduced: fewer distances")
+    c.add_argument("--json", type=Path, help="write records + summary as JSON")
+    c.add_argument("--plot", type=Path, help="write one settling-time panel per suite as PNG")
+    c.set_defaults(func=cmd_compare)
+
+    k = sub.add_parser("curves", help="learning curves (settling time and return vs steps) of training runs")
+    k.add_argument("runs", nargs="+", type=Path, help="run directories; runs of one algo are grouped over seeds")
+    k.add_argument("--out", type=Path, default=Path("learning_curves.png"), help="PNG to write")
+    k.set_defaults(func=cmd_curves)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    from .model_io import AgentLoadError
+
+    try:
+        return int(args.func(args))
+    except (ConfigError, AgentLoadError, FileNotFoundError, FileExistsError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except ImportError as exc:
+        print(f"error: {exc}; install the agents extra: pip install -e '.[agents]' torch==2.13.0", file=sys.stderr)
+        return 3
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,68 @@
+"""Benchmark trained agents next to P-PI and P-PI-FFFO (``evaluate`` and ``compare`` commands)."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from presliding_env.benchmark import evaluate, summarize
+from presliding_env.report import format_table, plot_settling_panels, write_json
+
+from .model_io import Agent, load_agent
+
+ZOO_DIR = Path(__file__).resolve().parent / "zoo"
+REFERENCE_CONTROLLERS = ("p-pi", "p-pi-fffo")
+
+
+def zoo_models() -> list[Path]:
+    """Shipped agent directories (each has a config.json)."""
+    return sorted(p for p in ZOO_DIR.iterdir() if (p / "config.json").exists()) if ZOO_DIR.exists() else []
+
+
+def load_agents(paths: Sequence[str | Path]) -> list[Agent]:
+    agents = [load_agent(p) for p in paths]
+    names = [a.name for a in agents]
+    for i, a in enumerate(agents):  # two runs with one directory name: qualify by parent
+        if names.count(a.name) > 1:
+            a.name = f"{Path(paths[i]).resolve().parent.name}/{a.name}"
+    return agents
+
+
+def benchmark_records(
+    agents: Sequence[Agent], suite: str, seeds: Sequence[int], size: str = "full", with_references: bool = True
+) -> list[dict[str, Any]]:
+    records: list[dict[str, Any]] = []
+    if with_references:
+        for c in REFERENCE_CONTROLLERS:
+            records += evaluate(c, suite, seeds, size=size)
+    for a in agents:
+        records += evaluate(a, suite, seeds, name=a.name, size=size)
+    return records
+
+
+def run_compare(
+    agents: Sequence[Agent],
+    suites: Sequence[str],
+    seeds: Sequence[int],
+    size: str = "full",
+    json_path: Path | None = None,
+    plot_path: Path | None = None,
+    echo: Any = print,
+) -> dict[str, list[dict[str, Any]]]:
+    """Tables (printed through ``echo``), JSON and plot for every suite; returns the records."""
+    by_suite = {}
+    for suite in suites:
+        t0 = time.perf_counter()
+        records = benchmark_records(agents, suite, seeds, size)
+        by_suite[suite] = records
+        title = f"suite={suite} seeds={seeds[0]}..{seeds[-1]} ({time.perf_counter() - t0:.1f} s)"
+        echo(format_table(summarize(records), title) + "\n")
+    if json_path is not None:
+        allrec = [dict(r, suite=s) for s, rs in by_suite.items() for r in rs]
+        summary = [dict(x, suite=s) for s, rs in by_suite.items() for x in summarize(rs)]
+        write_json(json_path, allrec, summary)
+    if plot_path is not None:
+        plot_settling_panels(plot_path, {f"suite {s}": rs for s, rs in by_suite.items()})
+    return by_suite

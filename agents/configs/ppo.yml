@@ -1,0 +1,27 @@
+# PPO on the native vector env (many envs, one numba call per step); see sac.yml for run keys.
+PreslidingAxis-v0: &ppo_residual
+  n_timesteps: 1000000
+  n_envs: 64
+  normalize: true
+  max_episode_steps: 2000
+  env_kwargs:
+    randomize: mild
+    max_distance_mm: 200.0
+    hold_s: 0.15
+  eval_freq: 50000
+  checkpoint_freq: 50000
+  policy: MlpPolicy
+  learning_rate: 3.0e-4
+  n_steps: 128
+  batch_size: 1024
+  n_epochs: 5
+  gamma: 0.99
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs:
+    net_arch: [64, 64]
+    log_std_init: -1.0
+
+PreslidingAxisFFFO-v0:
+  <<: *ppo_residual

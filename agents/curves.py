@@ -1,0 +1,73 @@
+"""Learning curves from runs' ``evaluations.jsonl``: mean and spread over seeds per algorithm."""
+
+from __future__ import annotations
+
+import json
+import math
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+from .callbacks import EVAL_FILE
+
+
+def read_evaluations(run_dir: Path) -> tuple[str, list[dict]]:
+    cfg = json.loads((run_dir / "config.json").read_text())
+    log = run_dir / EVAL_FILE
+    if not log.exists():
+        raise FileNotFoundError(f"{run_dir} has no {EVAL_FILE} (was it evaluated during training?)")
+    return cfg["algo"], [json.loads(line) for line in log.read_text().splitlines() if line]
+
+
+def curves_by_algo(runs: list[Path]) -> dict[str, dict[str, np.ndarray]]:
+    """Per algo: steps (common grid), median settling ms and train return, each (seeds, steps)."""
+    grouped: dict[str, list[list[dict]]] = defaultdict(list)
+    for r in runs:
+        algo, rows = read_evaluations(Path(r))
+        grouped[algo].append(rows)
+    out = {}
+    for algo, per_seed in grouped.items():
+        n = min(len(rows) for rows in per_seed)
+        steps = np.array([per_seed[0][i]["timesteps"] for i in range(n)])
+        settle = np.array([[_ms(rows[i]["summary"]["median_settling_time_s"]) for i in range(n)] for rows in per_seed])
+        settled = np.array([[rows[i]["summary"]["fraction_settled"] for i in range(n)] for rows in per_seed])
+        ret = np.array([[rows[i]["train_return_mean"] or np.nan for i in range(n)] for rows in per_seed], float)
+        out[algo] = {"steps": steps, "median_settling_ms": settle, "fraction_settled": settled, "return": ret}
+    return out
+
+
+def _ms(t: float) -> float:
+    return 1e3 * t if math.isfinite(t) else np.nan
+
+
+def plot_learning_curves(runs: list[Path], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    data = curves_by_algo(runs)
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4))
+    panels = [
+        ("median_settling_ms", "median settling time, reduced settle suite [ms]"),
+        ("fraction_settled", "fraction of moves settled"),
+        ("return", "mean training episode return"),
+    ]
+    for ax, (key, label) in zip(axes, panels, strict=True):
+        for algo, d in data.items():
+            y = d[key]
+            mean = np.nanmean(y, axis=0)
+            lo, hi = np.nanmin(y, axis=0), np.nanmax(y, axis=0)
+            ax.plot(d["steps"], mean, label=f"{algo.upper()} (n={y.shape[0]} seeds)")
+            ax.fill_between(d["steps"], lo, hi, alpha=0.2)
+        ax.set_xlabel("environment steps")
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    axes[0].set_yscale("log")
+    fig.suptitle("learning curves: mean over seeds, band = min..max")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

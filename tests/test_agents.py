@@ -1,0 +1,114 @@
+"""agents/: config overrides, a short train → resume → evaluate cycle, shipped models, CLI."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+pytest.importorskip("torch")
+
+from agents.compare import zoo_models  # noqa: E402
+from agents.config import ConfigError, load_config, parse_override  # noqa: E402
+from agents.model_io import AgentLoadError, load_agent  # noqa: E402
+from agents.train import find_checkpoint, train  # noqa: E402
+from presliding_env.benchmark import Scenario, evaluate, summarize  # noqa: E402
+from presliding_env.references import settling_move  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+TINY = [
+    "learning_starts=64",
+    "batch_size=32",
+    "buffer_size=5000",
+    "policy_kwargs={net_arch: [16, 16]}",
+    "eval_freq=200",
+    "checkpoint_freq=100",
+]
+TINY_ENV = ["hold_s=0.05", "max_distance_mm=1.0"]
+
+
+def test_config_overrides_and_errors():
+    run, kw = load_config("sac", "PreslidingAxis-v0", ["learning_rate=1e-3", "n_envs=3"], ["hold_s=0.2"])
+    assert kw["learning_rate"] == 1e-3 and run["n_envs"] == 3 and run["env_kwargs"]["hold_s"] == 0.2
+    assert parse_override("policy_kwargs={net_arch: [8, 8]}") == ("policy_kwargs", {"net_arch": [8, 8]})
+    with pytest.raises(ConfigError, match="key=value"):
+        parse_override("learning_rate")
+    with pytest.raises(ConfigError, match="no entry for env"):
+        load_config("sac", "CartPole-v1")
+    with pytest.raises(ConfigError, match="n_envs"):
+        load_config("sac", "PreslidingAxis-v0", ["n_envs=0"])
+
+
+def test_train_resume_evaluate(tmp_path):
+    out = tmp_path / "run"
+    train("sac", "PreslidingAxis-v0", out, timesteps=200, n_envs=2, hyperparams=TINY, env_kwargs=TINY_ENV,
+          progress_bar=False)  # fmt: skip
+    for f in ("model.zip", "vecnormalize.pkl", "config.json", "best_model.zip", "evaluations.jsonl"):
+        assert (out / f).exists(), f
+    cfg = json.loads((out / "config.json").read_text())
+    assert cfg["versions"]["stable-baselines3"] and cfg["hyperparams"]["batch_size"] == 32
+    ck = find_checkpoint(out, off_policy=True, normalize=True)
+    assert ck is not None and ck.steps == 200 and ck.replay_buffer.exists()
+    # a checkpoint without its replay buffer is incomplete (killed while saving): skipped
+    (out / "checkpoints" / "rl_model_replay_buffer_200_steps.pkl").unlink()
+    assert find_checkpoint(out, off_policy=True, normalize=True).steps == 100
+    train("sac", "PreslidingAxis-v0", out, timesteps=300, resume=True, progress_bar=False)
+    rows = [json.loads(x) for x in (out / "evaluations.jsonl").read_text().splitlines()]
+    assert [r["timesteps"] for r in rows] == [200]  # dropped with the lost steps, then redone once
+    agent = load_agent(out, prefer_best=False)
+    assert agent.model.num_timesteps == 300 and agent.normalizer is not None
+    recs = evaluate(agent, [Scenario("s", settling_move(0.5, 100.0, hold_s=0.05))])
+    assert len(recs) == 1 and np.isfinite(recs[0]["iae_mm_s"])
+    with pytest.raises(FileExistsError):
+        train("sac", "PreslidingAxis-v0", out, timesteps=300)
+
+
+def test_load_errors(tmp_path):
+    with pytest.raises(AgentLoadError, match="does not exist"):
+        load_agent(tmp_path / "nope")
+    (tmp_path / "model.zip").write_text("not a zip")
+    with pytest.raises(AgentLoadError, match="config.json"):
+        load_agent(tmp_path)
+    (tmp_path / "config.json").write_text(json.dumps({"algo": "sac", "env_id": "PreslidingAxis-v0"}))
+    with pytest.raises(AgentLoadError, match="cannot load"):
+        load_agent(tmp_path)
+    with pytest.raises(AgentLoadError, match="trained on"):
+        load_agent(tmp_path, env_id="PreslidingAxisFFFO-v0")
+
+
+FIXED_MOVES = [
+    Scenario(f"m{d}", settling_move(d, 200.0, hold_s=0.4, settle_before_s=0.05, approach_mm=a))
+    for d, a in [(0.05, 1.0), (-0.5, 1.0), (2.0, 0.0), (-10.0, -1.0), (40.0, -1.0), (-120.0, 1.0)]
+]
+
+
+@pytest.mark.parametrize("model_dir", zoo_models(), ids=lambda p: p.name)
+def test_shipped_model_settles_faster_than_ppi(model_dir):
+    agent = load_agent(model_dir)
+    ours = summarize(evaluate(agent, FIXED_MOVES, name="agent"))[0]
+    ppi = summarize(evaluate("p-pi", FIXED_MOVES))[0]
+    assert ours["fraction_settled"] >= ppi["fraction_settled"]
+    assert ours["median_settling_time_s"] < 0.5 * ppi["median_settling_time_s"]
+
+
+def test_zoo_is_not_empty():
+    assert zoo_models(), "agents/zoo/ ships no model"
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "agents", *args], capture_output=True, text=True, cwd=ROOT)
+
+
+def test_cli_help_bad_argument_missing_model():
+    for cmd in ("train", "evaluate", "compare", "curves"):
+        r = _cli(cmd, "--help")
+        assert r.returncode == 0 and "usage" in r.stdout
+    r = _cli("train", "--algo", "dqn")
+    assert r.returncode == 2 and "invalid choice" in r.stderr
+    r = _cli("train", "--env", "CartPole-v1", "--timesteps", "10")
+    assert r.returncode == 2 and "error:" in r.stderr and "Traceback" not in r.stderr
+    r = _cli("evaluate", "--model", "no/such/dir")
+    assert r.returncode == 2 and "does not exist" in r.stderr and "Traceback" not in r.stderr
