@@ -132,3 +132,15 @@ def test_policy_path_equals_numba_path_for_zero_residual():
     b = evaluate("p-pi", suite)
     assert [r["settling_time_s"] for r in a] == [r["settling_time_s"] for r in b]
     assert [r["iae_mm_s"] for r in a] == pytest.approx([r["iae_mm_s"] for r in b], rel=1e-12, abs=1e-15)
+
+
+def test_episode_ends_with_the_reference_hold_window():
+    env = gym.make("PreslidingAxis-v0", hold_s=0.15)
+    env.reset(seed=0, options={"distance_mm": 1.0, "approach_mm": 0.0})
+    n = env.unwrapped._ref.n_steps
+    for k in range(n):
+        obs, _, term, trunc, info = env.step(np.zeros(1, np.float32))
+        assert not term
+        assert trunc == (k == n - 1)
+    assert obs[6] == 1.0  # time since stop saturates at 0.1 s
+    assert info["reference_mm"] == env.unwrapped._ref.x_ref_mm[-1]

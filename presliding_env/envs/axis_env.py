@@ -223,7 +223,7 @@ class PreslidingAxisEnv(gym.Env):
             self._obs.astype(np.float32),
             float(reward),
             bool(terminated),
-            False,
+            bool(reference_done and not terminated),
             step_info(self._s, self._p, self._ep, self._x_ref_ext, k),
         )
 
