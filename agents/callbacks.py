@@ -37,7 +37,7 @@ class _FrozenPolicy:
         self.name = name
 
     def normalize_obs(self, obs: np.ndarray) -> np.ndarray:
-        return obs if self.normalizer is None else self.normalizer.normalize_obs(obs)
+        return obs if self.normalizer is None else np.asarray(self.normalizer.normalize_obs(obs))
 
     def predict(self, obs, state=None, episode_start=None, deterministic=True):
         return self.model.predict(obs, state=state, episode_start=episode_start, deterministic=True)
@@ -88,7 +88,7 @@ class SettlingEvalCallback(BaseCallback):
         vec_norm = self.model.get_vec_normalize_env()
         frozen = copy.deepcopy(vec_norm) if vec_norm is not None else None
         if frozen is not None:
-            frozen.venv = None
+            frozen.venv = None  # type: ignore[assignment]
             frozen.training = False
         policy = _FrozenPolicy(self.model, frozen, self.policy_env_kwargs, "agent")
         summary = summarize(evaluate(policy, self.scenarios, seeds=[self.seed]))[0]

@@ -139,7 +139,9 @@ def train(
     ckpt = find_checkpoint(out, off_policy, run["normalize"]) if resume else None
     if resume:
         _drop_evaluations_after(out, ckpt.steps if ckpt else 0)
-    env = make_training_env(env_id, run["n_envs"], run, seed + (ckpt.steps if ckpt else 0), ckpt and ckpt.vecnormalize)
+    env = make_training_env(
+        env_id, run["n_envs"], run, seed + (ckpt.steps if ckpt else 0), ckpt.vecnormalize if ckpt else None
+    )
     if ckpt is not None:
         print(f"resuming {out} from its checkpoint at {ckpt.steps} steps")
         model = cls.load(ckpt.model, env=env, device="cpu", tensorboard_log=str(out / "tb"))

@@ -9,6 +9,9 @@ environments and the thin Python wrappers below call.  Discrete forms (Ts = cont
 
 Anti-windup (on by default): an integrator does not integrate while the torque (or, for the
 outer one, the velocity reference) is saturated and its input pushes further into the limit.
+The PI-PI outer integrator integrates only while the reference holds (x_ref unchanged from
+the previous period), as positioning drives do: integrating the tracking lag of a 500 mm/s
+ramp would wind it up and make PI-PI overshoot even without friction.
 
 FFFO (driven by ẋin = v_cmd, the P-loop output)::
 
@@ -93,8 +96,10 @@ def controller_step(s, p, x_ref: float, u_residual: float) -> float:
         aw = p[L.ANTIWINDUP] != 0.0
         if not (aw and saturated and ev * u > 0.0):
             s[L.INT_V] += p[L.KI] * ev * ts
-        if ctrl == L.CTRL_PIPI and not (aw and (v_clipped or saturated) and e * u > 0.0):
+        holding = x_ref == s[L.X_REF_PREV]
+        if ctrl == L.CTRL_PIPI and holding and not (aw and (v_clipped or saturated) and e * u > 0.0):
             s[L.INT_X] += p[L.IGAIN] * e * ts
+    s[L.X_REF_PREV] = x_ref
     return u
 
 

@@ -44,7 +44,8 @@ FN_DIR = X_MEAS + 17
 FN_F = X_MEAS + 18  # nominal friction at the measured velocity [Nm]
 FO_RESID = X_MEAS + 19  # friction residual f of seed eq. 18 [Nm]
 SENSOR_READY = X_MEAS + 20  # 1.0 once the encoder has been read once
-N_STATE = SENSOR_READY + 1
+X_REF_PREV = X_MEAS + 21  # position reference of the previous period [mm]
+N_STATE = X_REF_PREV + 1
 
 # ---- params ------------------------------------------------------------------------
 AXIS_KIND = 0  # 0 rigid, 1 two-mass with backlash

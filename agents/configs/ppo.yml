@@ -1,15 +1,15 @@
 # PPO on the native vector env (many envs, one numba call per step); see sac.yml for run keys.
 PreslidingAxis-v0: &ppo_residual
-  n_timesteps: 1000000
+  n_timesteps: 300000
   n_envs: 64
   normalize: true
   max_episode_steps: 2000
   env_kwargs:
     randomize: mild
     max_distance_mm: 200.0
-    hold_s: 0.15
-  eval_freq: 50000
-  checkpoint_freq: 50000
+    hold_s: 0.25
+  eval_freq: 20000
+  checkpoint_freq: 20000
   policy: MlpPolicy
   learning_rate: 3.0e-4
   n_steps: 128

@@ -1,24 +1,24 @@
 # TQC (sb3-contrib) — same schedule as sac.yml; see that file for the run keys.
 PreslidingAxis-v0: &tqc_residual
-  n_timesteps: 1000000
-  n_envs: 8
+  n_timesteps: 300000
+  n_envs: 4
   normalize: true
   max_episode_steps: 2000
   env_kwargs:
     randomize: mild
     max_distance_mm: 200.0
-    hold_s: 0.15
-  eval_freq: 50000
-  checkpoint_freq: 50000
+    hold_s: 0.25
+  eval_freq: 20000
+  checkpoint_freq: 20000
   policy: MlpPolicy
   learning_rate: 3.0e-4
   buffer_size: 1000000
   batch_size: 256
-  learning_starts: 10000
+  learning_starts: 5000
   gamma: 0.99
-  tau: 0.005
+  tau: 0.01
   train_freq: 1
-  gradient_steps: 2
+  gradient_steps: 4
   top_quantiles_to_drop_per_net: 2
   policy_kwargs:
     net_arch: [64, 64]
