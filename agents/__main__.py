@@ -99,6 +99,49 @@ def cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def parse_algos(text: str) -> list[str]:
+    names = [a.strip() for a in text.split(",") if a.strip()]
+    bad = [a for a in names if a not in ALGOS]
+    if bad or not names:
+        raise argparse.ArgumentTypeError(f"unknown algo(s) {bad}; choose from {','.join(ALGOS)}")
+    return names
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """Train every (algo, seed) at one step budget, ``--jobs`` at a time, then plot the curves."""
+    import subprocess
+    import time
+
+    runs, procs = [], []
+    pending = [(a, s) for a in args.algos for s in args.seeds]
+    t0 = time.perf_counter()
+    while pending or procs:
+        while pending and len(procs) < args.jobs:
+            algo, seed = pending.pop(0)
+            out = args.out / f"{algo}-seed{seed}"
+            runs.append(out)
+            cmd = [sys.executable, "-m", "agents", "train", "--algo", algo, "--env", args.env, "--seed", str(seed)]
+            cmd += ["--timesteps", str(args.timesteps), "--out", str(out), "--threads", "1", "--no-progress"]
+            cmd += ["--resume"] if (out / "config.json").exists() else []
+            if args.hyperparams:
+                cmd += ["--hyperparams", *args.hyperparams]
+            out.mkdir(parents=True, exist_ok=True)
+            log = (out / "train.log").open("a")
+            procs.append((algo, seed, subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT)))
+            print(f"[{time.perf_counter() - t0:7.0f} s] started {algo} seed {seed} -> {out}", flush=True)
+        for item in list(procs):
+            if item[2].poll() is not None:
+                procs.remove(item)
+                status = "done" if item[2].returncode == 0 else f"FAILED ({item[2].returncode}, see train.log)"
+                print(f"[{time.perf_counter() - t0:7.0f} s] {item[0]} seed {item[1]} {status}", flush=True)
+        time.sleep(2)
+    from .curves import plot_learning_curves
+
+    plot_learning_curves(runs, args.out / "learning_curves.png")
+    print(f"wrote {args.out / 'learning_curves.png'}")
+    return 0
+
+
 def cmd_curves(args: argparse.Namespace) -> int:
     from .curves import plot_learning_curves
 
@@ -147,6 +190,16 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--json", type=Path, help="write records + summary as JSON")
     c.add_argument("--plot", type=Path, help="write one settling-time panel per suite as PNG")
     c.set_defaults(func=cmd_compare)
+
+    w = sub.add_parser("sweep", help="train several algos x seeds at one step budget and plot learning curves")
+    w.add_argument("--algos", type=parse_algos, default=["sac", "td3", "ppo"], help="comma list (default sac,td3,ppo)")
+    w.add_argument("--seeds", type=parse_seeds, default=[0, 1, 2], help="e.g. 0-2 (default)")
+    w.add_argument("--env", default=DEFAULT_ENV, help=f"registered env id (default {DEFAULT_ENV})")
+    w.add_argument("--timesteps", type=positive_int, default=60000, help="steps per run (default 60000)")
+    w.add_argument("--hyperparams", nargs="*", default=[], metavar="K=V", help="overrides for every run")
+    w.add_argument("--jobs", type=positive_int, default=2, help="runs at a time (default 2)")
+    w.add_argument("--out", type=Path, default=Path("runs/sweep"), help="folder of the runs (default runs/sweep)")
+    w.set_defaults(func=cmd_sweep)
 
     k = sub.add_parser("curves", help="learning curves (settling time and return vs steps) of training runs")
     k.add_argument("runs", nargs="+", type=Path, help="run directories; runs of one algo are grouped over seeds")
