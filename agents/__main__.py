@@ -142,6 +142,19 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_ship(args: argparse.Namespace) -> int:
+    from presliding_env.report import format_table
+
+    from .zoo import ship
+
+    dest = ship(args.run, args.name, use_best=not args.final)
+    evaluation = __import__("json").loads((dest / "evaluation.json").read_text())
+    for suite, ev in evaluation.items():
+        print(format_table(ev["summary"], f"suite={suite}") + "\n")
+    print(f"shipped {dest}")
+    return 0
+
+
 def cmd_curves(args: argparse.Namespace) -> int:
     from .curves import plot_learning_curves
 
@@ -200,6 +213,12 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--jobs", type=positive_int, default=2, help="runs at a time (default 2)")
     w.add_argument("--out", type=Path, default=Path("runs/sweep"), help="folder of the runs (default runs/sweep)")
     w.set_defaults(func=cmd_sweep)
+
+    z = sub.add_parser("ship", help="copy a run's model into agents/zoo/<name>/ with its benchmark evaluation")
+    z.add_argument("--run", type=Path, required=True, help="run directory")
+    z.add_argument("--name", required=True, help="zoo entry name")
+    z.add_argument("--final", action="store_true", help="ship model.zip rather than best_model.zip")
+    z.set_defaults(func=cmd_ship)
 
     k = sub.add_parser("curves", help="learning curves (settling time and return vs steps) of training runs")
     k.add_argument("runs", nargs="+", type=Path, help="run directories; runs of one algo are grouped over seeds")

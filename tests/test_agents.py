@@ -103,7 +103,7 @@ def _cli(*args):
 
 
 def test_cli_help_bad_argument_missing_model():
-    for cmd in ("train", "evaluate", "compare", "curves", "sweep"):
+    for cmd in ("train", "evaluate", "compare", "curves", "sweep", "ship"):
         r = _cli(cmd, "--help")
         assert r.returncode == 0 and "usage" in r.stdout
     r = _cli("train", "--algo", "dqn")

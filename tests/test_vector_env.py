@@ -117,3 +117,15 @@ def test_sb3_adapter_terminal_observation_and_training():
     model = PPO("MlpPolicy", VecMonitor(venv), n_steps=32, batch_size=64, n_epochs=1, seed=0)
     model.learn(256)
     assert model.num_timesteps >= 256
+
+
+def test_parallel_and_serial_kernels_agree():
+    envs = [PreslidingAxisVectorEnv(num_envs=6, parallel=flag, randomize="wide") for flag in (True, False)]
+    outs = [e.reset(seed=2)[0] for e in envs]
+    np.testing.assert_array_equal(*outs)
+    rng = np.random.default_rng(1)
+    for _ in range(300):
+        a = rng.uniform(-1, 1, (6, 1))
+        r = [e.step(a) for e in envs]
+        for x, y in zip(r[0][:4], r[1][:4], strict=True):
+            np.testing.assert_array_equal(x, y)

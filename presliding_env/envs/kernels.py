@@ -144,19 +144,39 @@ def env_step(s, p, x_ref, v_ref, noise, ep, action: float, obs_out, rec, rec_k: 
     return reward, terminated, reference_done
 
 
+@njit(cache=True)
+def _step_row(b, states, params, x_ref, v_ref, noise, ep, actions, obs, rewards, terminated, ref_done, rec, record):
+    rec_k = int(ep[b, EP_K]) if record else -1
+    r, t, d = env_step(states[b], params[b], x_ref[b], v_ref[b], noise[b], ep[b], actions[b], obs[b], rec[b], rec_k)
+    rewards[b] = r
+    terminated[b] = t
+    ref_done[b] = d
+
+
 @njit(cache=True, parallel=True)
 def vector_step(
     states, params, x_ref, v_ref, noise, ep, actions, active, obs, rewards, terminated, ref_done, rec, record
 ):
-    """:func:`env_step` for every row b with ``active[b]``; ``rec[b, k]`` rows when ``record``."""
+    """:func:`env_step` for every row b with ``active[b]`` (rows in parallel threads);
+    ``rec[b, k]`` rows when ``record``."""
     for b in prange(states.shape[0]):
-        if not active[b]:
-            continue
-        rec_k = int(ep[b, EP_K]) if record else -1
-        r, t, d = env_step(states[b], params[b], x_ref[b], v_ref[b], noise[b], ep[b], actions[b], obs[b], rec[b], rec_k)
-        rewards[b] = r
-        terminated[b] = t
-        ref_done[b] = d
+        if active[b]:
+            _step_row(
+                b, states, params, x_ref, v_ref, noise, ep, actions, obs, rewards, terminated, ref_done, rec, record
+            )
+
+
+@njit(cache=True)
+def vector_step_serial(
+    states, params, x_ref, v_ref, noise, ep, actions, active, obs, rewards, terminated, ref_done, rec, record
+):
+    """:func:`vector_step` in one thread — faster for a few envs, and no idle worker threads
+    spinning next to a learner (SB3 with 1–16 envs)."""
+    for b in range(states.shape[0]):
+        if active[b]:
+            _step_row(
+                b, states, params, x_ref, v_ref, noise, ep, actions, obs, rewards, terminated, ref_done, rec, record
+            )
 
 
 def new_episode_array(torque_scale: float, w_action: float, w_rate: float, privileged: bool) -> np.ndarray:

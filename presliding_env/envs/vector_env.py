@@ -20,13 +20,16 @@ from .. import layout as L
 from .._validate import check_int
 from ..simulate import N_REC
 from .axis_env import PreslidingAxisEnv, step_info
-from .kernels import EP_END_STEP, EP_ERROR, EP_IN_BAND_STEPS, EP_K, EP_U, N_EP, REF_PAD, vector_step
+from .kernels import EP_END_STEP, EP_ERROR, EP_IN_BAND_STEPS, EP_K, EP_U, N_EP, REF_PAD, vector_step, vector_step_serial
+
+PARALLEL_MIN_ENVS = 64  # below this, one thread is faster than numba's parallel loop
 
 
 class PreslidingAxisVectorEnv(VectorEnv):
     """``num_envs`` copies of :class:`PreslidingAxisEnv` stepped together in numba.
 
-    ``max_episode_steps`` truncates like gymnasium's TimeLimit.  ``autoreset_mode`` is
+    ``max_episode_steps`` truncates like gymnasium's TimeLimit.  ``parallel`` (default: from
+    64 envs on) steps the rows in numba threads.  ``autoreset_mode`` is
     ``"NextStep"`` (gymnasium default), ``"SameStep"`` (``final_obs`` / ``final_info`` in info,
     used by the SB3 adapter) or ``"Disabled"``.  Every other keyword goes to the single env.
     ``info`` holds arrays (one entry per sub-env) of ``position_mm``, ``table_position_mm``,
@@ -41,6 +44,7 @@ class PreslidingAxisVectorEnv(VectorEnv):
         num_envs: int = 1,
         max_episode_steps: int | None = None,
         autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
+        parallel: bool | None = None,
         **env_kwargs: Any,
     ) -> None:
         self.num_envs = check_int("PreslidingAxisVectorEnv", "num_envs", num_envs, 1, 1_000_000)
@@ -51,6 +55,8 @@ class PreslidingAxisVectorEnv(VectorEnv):
         if isinstance(autoreset_mode, str) and autoreset_mode not in modes:
             raise ValueError(f"PreslidingAxisVectorEnv: autoreset_mode={autoreset_mode!r} is unknown; choose {modes}")
         self.autoreset_mode = AutoresetMode(autoreset_mode)
+        self.parallel = self.num_envs >= PARALLEL_MIN_ENVS if parallel is None else bool(parallel)
+        self._kernel = vector_step if self.parallel else vector_step_serial
         self.metadata = {**self.metadata, "autoreset_mode": self.autoreset_mode}
         env_kwargs.pop("render_mode", None)
         self.envs = [PreslidingAxisEnv(**env_kwargs) for _ in range(self.num_envs)]
@@ -159,7 +165,7 @@ class PreslidingAxisVectorEnv(VectorEnv):
         if self.autoreset_mode == AutoresetMode.DISABLED:  # finished episodes stay frozen until reset
             self._active &= ~(self._terminated | self._truncated)
         rec = self.record if self.record is not None else self._no_rec
-        vector_step(
+        self._kernel(
             self._states,
             self._params,
             self._x_ref,
