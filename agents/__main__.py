@@ -3,8 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
+
+# numba's OpenMP workers (vector envs of >= 64 envs) must not spin between steps while the
+# learner computes on the same cores; set before numba loads its threading layer.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 from presliding_env.benchmark import SUITES
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -42,6 +43,31 @@ def benchmark_records(
     return records
 
 
+def ratio_lines(summary: list[dict[str, Any]], reference: str = "p-pi-fffo") -> str:
+    """Each agent's median / p90 settling time and overshoot relative to the reference."""
+    ref = next((x for x in summary if x["controller"] == reference), None)
+    if ref is None:
+        return ""
+
+    def ratio(a: float, b: float) -> str:
+        if not (math.isfinite(a) and math.isfinite(b)) or b == 0:
+            return "n/a"
+        return f"{a / b:.2f}"
+
+    lines = []
+    for x in summary:
+        if x["controller"] in REFERENCE_CONTROLLERS:
+            continue
+        med = ratio(x["median_settling_time_s"], ref["median_settling_time_s"])
+        lines.append(
+            f"{x['controller']} / {reference}: median x{med}"
+            f", p90 x{ratio(x['p90_settling_time_s'], ref['p90_settling_time_s'])}"
+            f", settled {100 * x['fraction_settled']:.0f}% vs {100 * ref['fraction_settled']:.0f}%"
+            f", overshoot x{ratio(x['median_overshoot_mm'], ref['median_overshoot_mm'])}"
+        )
+    return "\n".join(lines)
+
+
 def run_compare(
     agents: Sequence[Agent],
     suites: Sequence[str],
@@ -58,7 +84,9 @@ def run_compare(
         records = benchmark_records(agents, suite, seeds, size)
         by_suite[suite] = records
         title = f"suite={suite} seeds={seeds[0]}..{seeds[-1]} ({time.perf_counter() - t0:.1f} s)"
-        echo(format_table(summarize(records), title) + "\n")
+        summary = summarize(records)
+        echo(format_table(summary, title))
+        echo(ratio_lines(summary) + "\n")
     if json_path is not None:
         allrec = [dict(r, suite=s) for s, rs in by_suite.items() for r in rs]
         summary = [dict(x, suite=s) for s, rs in by_suite.items() for x in summarize(rs)]
