@@ -12,33 +12,15 @@ from pathlib import Path
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 from presliding_env.benchmark import SUITES
+from presliding_env.cli_args import name_list, parse_seeds
 
 from .config import ALGOS, ConfigError
 
 DEFAULT_ENV = "PreslidingAxis-v0"
 
 
-def parse_seeds(text: str) -> list[int]:
-    """'0-4' → [0..4]; '1,3,7' → [1, 3, 7]."""
-    try:
-        if "-" in text:
-            a, b = text.split("-", 1)
-            seeds = list(range(int(a), int(b) + 1))
-        else:
-            seeds = [int(x) for x in text.split(",")]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: use a range like 0-4 or a list like 0,2,5") from None
-    if not seeds or min(seeds) < 0:
-        raise argparse.ArgumentTypeError(f"{text!r}: need at least one seed ≥ 0")
-    return seeds
-
-
-def parse_suites(text: str) -> list[str]:
-    names = [s.strip() for s in text.split(",") if s.strip()]
-    bad = [s for s in names if s not in SUITES]
-    if bad or not names:
-        raise argparse.ArgumentTypeError(f"unknown suite(s) {bad}; choose from {','.join(SUITES)}")
-    return names
+parse_suites = name_list(SUITES, "suite(s)")
+parse_algos = name_list(ALGOS, "algo(s)")
 
 
 def positive_int(text: str) -> int:
@@ -102,14 +84,6 @@ def cmd_compare(args: argparse.Namespace) -> int:
         raise ConfigError("no --models given and agents/zoo/ holds no shipped model")
     run_compare(load_agents(paths), args.suites, args.seeds, args.size, args.json, args.plot)
     return 0
-
-
-def parse_algos(text: str) -> list[str]:
-    names = [a.strip() for a in text.split(",") if a.strip()]
-    bad = [a for a in names if a not in ALGOS]
-    if bad or not names:
-        raise argparse.ArgumentTypeError(f"unknown algo(s) {bad}; choose from {','.join(ALGOS)}")
-    return names
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:

@@ -8,32 +8,13 @@ import time
 from pathlib import Path
 
 from presliding_env.benchmark import SUITES, evaluate, summarize
+from presliding_env.cli_args import name_list, parse_seeds
 from presliding_env.report import format_table, plot_settling_vs_distance, write_csv, write_json
 
 CONTROLLERS = ("p-pi", "pi-pi", "p-pi-fffo")
 
 
-def parse_seeds(text: str) -> list[int]:
-    """'0-4' → [0..4]; '1,3,7' → [1, 3, 7]."""
-    try:
-        if "-" in text:
-            a, b = text.split("-", 1)
-            seeds = list(range(int(a), int(b) + 1))
-        else:
-            seeds = [int(x) for x in text.split(",")]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--seeds {text!r}: use a range like 0-4 or a list like 0,2,5") from None
-    if not seeds or min(seeds) < 0:
-        raise argparse.ArgumentTypeError(f"--seeds {text!r}: need at least one seed ≥ 0")
-    return seeds
-
-
-def parse_controllers(text: str) -> list[str]:
-    names = [c.strip() for c in text.split(",") if c.strip()]
-    bad = [c for c in names if c not in CONTROLLERS]
-    if bad or not names:
-        raise argparse.ArgumentTypeError(f"--controllers: unknown {bad}; choose from {','.join(CONTROLLERS)}")
-    return names
+parse_controllers = name_list(CONTROLLERS, "controller(s)")
 
 
 def progress_printer(label: str):

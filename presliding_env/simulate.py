@@ -26,7 +26,8 @@ N_REC = 13
 
 
 @njit(cache=True)
-def _record(s, rec, k: int, x_ref: float) -> None:
+def record_plant(s, rec, k: int, x_ref: float) -> None:
+    """The columns sampled at t_k before the controller runs (plant state, reference)."""
     rec[k, REC_T] = s[L.TIME]
     rec[k, REC_X_REF] = x_ref
     rec[k, REC_X_MOTOR] = s[L.X_M]
@@ -37,17 +38,23 @@ def _record(s, rec, k: int, x_ref: float) -> None:
 
 
 @njit(cache=True)
+def record_controller(s, rec, k: int, u: float) -> None:
+    """The columns known after the controller ran in step k (encoder, torques, FFFO)."""
+    rec[k, REC_X_MEAS] = s[L.X_MEAS]
+    rec[k, REC_V_MEAS] = s[L.V_MEAS]
+    rec[k, REC_U_BASE] = s[L.U_BASE]
+    rec[k, REC_U] = u
+    rec[k, REC_FHAT] = s[L.FO_FHAT]
+    rec[k, REC_V_CMD] = s[L.V_CMD]
+
+
+@njit(cache=True)
 def run_episode(s, p, x_ref, u_residual, noise, rec) -> None:
     """Run len(x_ref) control steps from state s (modified in place) into rec[n, N_REC]."""
     for k in range(x_ref.size):
-        _record(s, rec, k, x_ref[k])
+        record_plant(s, rec, k, x_ref[k])
         u = closed_loop_step(s, p, x_ref[k], u_residual[k], noise[k])
-        rec[k, REC_X_MEAS] = s[L.X_MEAS]
-        rec[k, REC_V_MEAS] = s[L.V_MEAS]
-        rec[k, REC_U_BASE] = s[L.U_BASE]
-        rec[k, REC_U] = u
-        rec[k, REC_FHAT] = s[L.FO_FHAT]
-        rec[k, REC_V_CMD] = s[L.V_CMD]
+        record_controller(s, rec, k, u)
 
 
 @njit(cache=True, parallel=True)

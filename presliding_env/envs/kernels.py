@@ -18,22 +18,7 @@ from numba import njit, prange
 
 from .. import layout as L
 from ..loop import closed_loop_step
-from ..simulate import (
-    N_REC,
-    REC_END_STOP,
-    REC_FHAT,
-    REC_FRICTION,
-    REC_T,
-    REC_U,
-    REC_U_BASE,
-    REC_V_CMD,
-    REC_V_MEAS,
-    REC_V_TABLE,
-    REC_X_MEAS,
-    REC_X_MOTOR,
-    REC_X_REF,
-    REC_X_TABLE,
-)
+from ..simulate import record_controller, record_plant
 
 BAND_MM = 0.01
 OBS_LIMIT = 10.0
@@ -102,21 +87,10 @@ def env_step(s, p, x_ref, v_ref, noise, ep, action: float, obs_out, rec, rec_k: 
     n_steps = int(ep[EP_N_STEPS])
     xr = x_ref[k]
     if rec_k >= 0:
-        rec[rec_k, REC_T] = s[L.TIME]
-        rec[rec_k, REC_X_REF] = xr
-        rec[rec_k, REC_X_MOTOR] = s[L.X_M]
-        rec[rec_k, REC_X_TABLE] = s[L.X_T]
-        rec[rec_k, REC_V_TABLE] = s[L.V_T]
-        rec[rec_k, REC_FRICTION] = s[L.FRICTION_NM]
-        rec[rec_k, REC_END_STOP] = s[L.END_STOP]
+        record_plant(s, rec, rec_k, xr)
     u = closed_loop_step(s, p, xr, action * ep[EP_TORQUE_SCALE], noise[k])
     if rec_k >= 0:
-        rec[rec_k, REC_X_MEAS] = s[L.X_MEAS]
-        rec[rec_k, REC_V_MEAS] = s[L.V_MEAS]
-        rec[rec_k, REC_U_BASE] = s[L.U_BASE]
-        rec[rec_k, REC_U] = u
-        rec[rec_k, REC_FHAT] = s[L.FO_FHAT]
-        rec[rec_k, REC_V_CMD] = s[L.V_CMD]
+        record_controller(s, rec, rec_k, u)
     k_next = min(k + 1, n_steps - 1)
     error = x_ref[k_next] - s[L.X_MEAS]
     if abs(error) <= BAND_MM:
@@ -184,6 +158,3 @@ def new_episode_array(torque_scale: float, w_action: float, w_rate: float, privi
     ep[EP_TORQUE_SCALE], ep[EP_W_ACTION], ep[EP_W_RATE] = torque_scale, w_action, w_rate
     ep[EP_PRIVILEGED] = 1.0 if privileged else 0.0
     return ep
-
-
-NO_RECORD = np.zeros((1, N_REC))
