@@ -144,3 +144,16 @@ def test_episode_ends_with_the_reference_hold_window():
         assert trunc == (k == n - 1)
     assert obs[6] == 1.0  # time since stop saturates at 0.1 s
     assert info["reference_mm"] == env.unwrapped._ref.x_ref_mm[-1]
+
+
+def test_overshoot_penalty_and_reward_terms_add_up():
+    env = gym.make("PreslidingAxis-v0", w_overshoot=1.0, hold_s=0.05)
+    env.reset(seed=0, options={"distance_mm": 0.05, "approach_mm": 0.0})
+    seen = []
+    for _ in range(150):  # full positive residual drives the axis past its 0.05 mm target
+        _, r, term, trunc, info = env.step(np.ones(1, np.float32))
+        assert r == pytest.approx(sum(info["reward_terms"].values()))
+        seen.append(info["reward_terms"]["overshoot"])
+        if term or trunc:
+            break
+    assert min(seen) == -1.0 and max(seen) == 0.0

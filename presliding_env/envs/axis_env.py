@@ -26,6 +26,7 @@ from .kernels import (
     EP_PREV_ACTION,
     EP_R_ACTION,
     EP_R_ERROR,
+    EP_R_OVERSHOOT,
     EP_R_RATE,
     EP_TORQUE_SCALE,
     EP_U,
@@ -82,7 +83,9 @@ class PreslidingAxisEnv(gym.Env):
     ====  =========================  ============================================
 
     ## Rewards
-    ``r = r_e − w_action·a² − w_rate·(a − a_prev)²`` with
+    ``r = r_e − w_action·a² − w_rate·(a − a_prev)² − w_overshoot·min(1, p/0.01 mm)`` with
+    p = max(0, encoder position beyond the reference in the direction of the last reference
+    motion) — an optional overshoot penalty (default 0) — and
     ``r_e = 1`` if |e| ≤ 0.01 mm else ``max(−1, −0.5·log10(|e|/0.01 mm))`` on the measured
     error e.  Terms in ``info["reward_terms"]``.  An end-stop termination costs the worst
     per-step reward for every remaining step, so it is never cheaper than staying.
@@ -102,7 +105,7 @@ class PreslidingAxisEnv(gym.Env):
     ``base_controller`` ("p-pi", "pi-pi", "p-pi-fffo", "none"), ``friction`` (name, params or
     dict), ``backlash_mm``, ``max_residual_nm`` (0, 1.9], ``task`` ("settle", "profile"),
     ``randomize`` (None, "mild", "wide" or a dict, see :mod:`presliding_env.envs.randomize`),
-    ``privileged`` (bool), ``w_action``, ``w_rate`` (≥ 0), ``noise_std_mm``, ``quantize``,
+    ``privileged`` (bool), ``w_action``, ``w_rate``, ``w_overshoot`` (≥ 0), ``noise_std_mm``, ``quantize``,
     ``hold_s`` (settle window after the move), ``max_distance_mm``, ``render_mode``.
 
     ## Version History
@@ -122,6 +125,7 @@ class PreslidingAxisEnv(gym.Env):
         privileged: bool = False,
         w_action: float = 0.05,
         w_rate: float = 0.05,
+        w_overshoot: float = 0.0,
         noise_std_mm: float = 0.0,
         quantize: bool = True,
         hold_s: float = 0.3,
@@ -141,6 +145,7 @@ class PreslidingAxisEnv(gym.Env):
         self.privileged = bool(privileged)
         self.w_action = check_range("PreslidingAxisEnv", "w_action", w_action, 0.0, 100.0)
         self.w_rate = check_range("PreslidingAxisEnv", "w_rate", w_rate, 0.0, 100.0)
+        self.w_overshoot = check_range("PreslidingAxisEnv", "w_overshoot", w_overshoot, 0.0, 100.0)
         self.sensors = SensorParams(noise_std_mm=noise_std_mm, quantize=quantize)
         self.hold_s = check_range("PreslidingAxisEnv", "hold_s", hold_s, 0.01, 100.0, unit="s")
         self.max_distance_mm = check_range("PreslidingAxisEnv", "max_distance_mm", max_distance_mm, 0.01, 350.0)
@@ -201,7 +206,7 @@ class PreslidingAxisEnv(gym.Env):
         n = ref.n_steps
         self._noise = self.np_random.standard_normal(n + REF_PAD) if p[L.NOISE_STD] > 0 else np.zeros(n + REF_PAD)
         self._s = initial_state(p, ref.start_mm)
-        self._ep = new_episode_array(self.torque_scale, self.w_action, self.w_rate, self.privileged)
+        self._ep = new_episode_array(self.torque_scale, self.w_action, self.w_rate, self.privileged, self.w_overshoot)
         self._ep[EP_N_STEPS] = n
         self._ep[EP_END_STEP] = self._move.end_step
         self._obs = np.zeros(len(OBS_NAMES) + (len(PRIVILEGED_NAMES) if self.privileged else 0))
@@ -258,6 +263,7 @@ def step_info(s: np.ndarray, p: np.ndarray, ep: np.ndarray, x_ref: np.ndarray, k
         "reward_terms": {
             "error": float(ep[EP_R_ERROR]),
             "action": float(ep[EP_R_ACTION]),
+            "overshoot": float(ep[EP_R_OVERSHOOT]),
             "rate": float(ep[EP_R_RATE]),
         },
         "clipped_actions": int(ep[EP_CLIPPED]),

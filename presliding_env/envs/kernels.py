@@ -32,7 +32,8 @@ EP_K, EP_N_STEPS, EP_END_STEP, EP_PREV_ACTION, EP_IN_BAND_STEPS = 0, 1, 2, 3, 4
 EP_TORQUE_SCALE, EP_W_ACTION, EP_W_RATE, EP_PRIVILEGED = 5, 6, 7, 8
 # outputs of the last step, for info
 EP_ERROR, EP_U, EP_R_ERROR, EP_R_ACTION, EP_R_RATE, EP_CLIPPED = 9, 10, 11, 12, 13, 14
-N_EP = 15
+EP_W_OVERSHOOT, EP_DIRECTION, EP_R_OVERSHOOT = 15, 16, 17  # direction: sign of the last reference motion
+N_EP = 18
 
 TERMINAL_STEP_COST_BASE = 2.0  # worst error term (−1) minus best (+1)
 TIME_SINCE_STOP_SCALE_S = 0.1  # the time-since-stop observation saturates at 1 after this
@@ -98,14 +99,21 @@ def env_step(s, p, x_ref, v_ref, noise, ep, action: float, obs_out, rec, rec_k: 
     else:
         ep[EP_IN_BAND_STEPS] = 0.0
     prev = ep[EP_PREV_ACTION]
+    if v_ref[k] > 0.0:
+        ep[EP_DIRECTION] = 1.0
+    elif v_ref[k] < 0.0:
+        ep[EP_DIRECTION] = -1.0
+    past_target = -ep[EP_DIRECTION] * error  # > 0: the encoder is beyond the reference
+    r_os = -ep[EP_W_OVERSHOOT] * min(1.0, max(0.0, past_target) / BAND_MM)
     r_err = reward_error_term(abs(error))
     r_act = -ep[EP_W_ACTION] * action * action
     r_rate = -ep[EP_W_RATE] * (action - prev) ** 2
-    reward = r_err + r_act + r_rate
+    reward = r_err + r_act + r_rate + r_os
     terminated = s[L.END_STOP] != 0.0
     if terminated:  # never cheaper than staying: pay the worst step for every remaining one
         remaining = max(0, n_steps - 1 - k)
-        reward -= (TERMINAL_STEP_COST_BASE + ep[EP_W_ACTION] + 4.0 * ep[EP_W_RATE]) * remaining
+        worst = TERMINAL_STEP_COST_BASE + ep[EP_W_ACTION] + 4.0 * ep[EP_W_RATE] + ep[EP_W_OVERSHOOT]
+        reward -= worst * remaining
     reference_done = k == n_steps - 1
     ep[EP_K] = k_next
     ep[EP_PREV_ACTION] = action
@@ -114,6 +122,7 @@ def env_step(s, p, x_ref, v_ref, noise, ep, action: float, obs_out, rec, rec_k: 
     ep[EP_R_ERROR] = r_err
     ep[EP_R_ACTION] = r_act
     ep[EP_R_RATE] = r_rate
+    ep[EP_R_OVERSHOOT] = r_os
     write_obs(s, p, x_ref, v_ref, ep, obs_out)
     return reward, terminated, reference_done
 
@@ -153,8 +162,11 @@ def vector_step_serial(
             )
 
 
-def new_episode_array(torque_scale: float, w_action: float, w_rate: float, privileged: bool) -> np.ndarray:
+def new_episode_array(
+    torque_scale: float, w_action: float, w_rate: float, privileged: bool, w_overshoot: float = 0.0
+) -> np.ndarray:
     ep = np.zeros(N_EP)
     ep[EP_TORQUE_SCALE], ep[EP_W_ACTION], ep[EP_W_RATE] = torque_scale, w_action, w_rate
+    ep[EP_W_OVERSHOOT] = w_overshoot
     ep[EP_PRIVILEGED] = 1.0 if privileged else 0.0
     return ep
