@@ -15,6 +15,7 @@ VecNormalize statistics are restored and only the steps since that checkpoint ar
 
 from __future__ import annotations
 
+import copy
 import json
 import re
 import zipfile
@@ -58,7 +59,7 @@ def find_checkpoint(run_dir: Path, off_policy: bool, normalize: bool) -> Checkpo
 
 def _materialize(kwargs: dict[str, Any]) -> dict[str, Any]:
     """YAML-friendly values → SB3 objects (``action_noise: sigma`` → NormalActionNoise)."""
-    out = dict(kwargs)
+    out = copy.deepcopy(kwargs)  # SB3 edits policy_kwargs in place; keep the config clean
     if isinstance(out.get("action_noise"), (int, float)):
         import numpy as np
         from stable_baselines3.common.noise import NormalActionNoise

@@ -14,7 +14,29 @@ from pathlib import Path
 from presliding_env.benchmark import SUITES, summarize
 
 from .compare import ZOO_DIR, benchmark_records
+from .config import load_config
 from .model_io import CONFIG_FILE, VECNORM_FILE, find_model_file, load_agent
+
+
+def train_command(cfg: dict, name: str) -> str:
+    """The ``agents train`` command that reproduces a run: its differences to the yml config
+    become ``--hyperparams`` / ``--env-kwargs``."""
+    run0, hp0 = load_config(cfg["algo"], cfg["env_id"])
+    run, hp = cfg["run"], dict(cfg["hyperparams"])
+    if "policy_kwargs" in hp:  # runs before the fix saved SB3's in-place addition
+        hp["policy_kwargs"] = {k: v for k, v in hp["policy_kwargs"].items() if not (k == "use_sde" and v is False)}
+    cmd = f"python -m agents train --algo {cfg['algo']} --env {cfg['env_id']} --seed {cfg['seed']}"
+    cmd += f" --timesteps {run['n_timesteps']}"
+    if run["n_envs"] != run0["n_envs"]:
+        cmd += f" --n-envs {run['n_envs']}"
+    env_diff = {k: v for k, v in run["env_kwargs"].items() if run0["env_kwargs"].get(k) != v}
+    if env_diff:
+        cmd += " --env-kwargs " + " ".join(f"{k}={json.dumps(v)}" for k, v in env_diff.items())
+    skip = ("n_timesteps", "n_envs", "env_kwargs")
+    hp_diff = {k: v for k, v in {**hp, **run}.items() if k not in skip and {**hp0, **run0}.get(k) != v}
+    if hp_diff:
+        cmd += " --hyperparams " + " ".join(f"'{k}={json.dumps(v)}'" for k, v in hp_diff.items())
+    return cmd + f" --out runs/{name}"
 
 
 def ship(run_dir: Path, name: str, use_best: bool = True, seeds: tuple[int, ...] = (0,), zoo: Path = ZOO_DIR) -> Path:
@@ -30,10 +52,9 @@ def ship(run_dir: Path, name: str, use_best: bool = True, seeds: tuple[int, ...]
     cfg.update(name=name, shipped_from=f"{run_dir.name}/{model_file.name}")
     (dest / CONFIG_FILE).write_text(json.dumps(cfg, indent=2))
     (dest / "train_command.txt").write_text(
-        f"python -m agents train --algo {cfg['algo']} --env {cfg['env_id']} --seed {cfg['seed']}"
-        f" --timesteps {cfg['run']['n_timesteps']} --out runs/{name}\n"
-        f"# then: python -m agents ship --run runs/{name} --name {name}"
-        f"{' --final' if not model_file.name.startswith('best_') else ''}\n"
+        train_command(cfg, name)
+        + f"\n# then: python -m agents ship --run runs/{name} --name {name}"
+        + f"{' --final' if not model_file.name.startswith('best_') else ''}\n"
     )
     agent = load_agent(dest, name=name)
     evaluation = {}
