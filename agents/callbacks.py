@@ -25,6 +25,7 @@ from presliding_env.benchmark import evaluate, make_suite, summarize
 from .model_io import POLICY_ENV_KEYS, VECNORM_FILE
 
 EVAL_FILE = "evaluations.jsonl"
+EVAL_SEED = 1000  # scenario draw of the training evaluation (the benchmark uses seed 0)
 
 
 class _FrozenPolicy:
@@ -57,7 +58,7 @@ class SettlingEvalCallback(BaseCallback):
         eval_freq: int,
         suite: str = "settle",
         size: str = "reduced",
-        seed: int = 1000,
+        seed: int = EVAL_SEED,
         verbose: int = 0,
     ) -> None:
         super().__init__(verbose)

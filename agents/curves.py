@@ -9,7 +9,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .callbacks import EVAL_FILE
+from presliding_env.benchmark import evaluate, make_suite, summarize
+
+from .callbacks import EVAL_FILE, EVAL_SEED
 
 
 def read_evaluations(run_dir: Path) -> tuple[str, list[dict]]:
@@ -65,6 +67,10 @@ def plot_learning_curves(runs: list[Path], path: Path) -> None:
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
+    for c, style in (("p-pi", ":"), ("p-pi-fffo", "--")):  # the same evaluation suite, for scale
+        ref = summarize(evaluate(c, make_suite("settle", EVAL_SEED, "reduced")))[0]
+        axes[0].axhline(1e3 * ref["median_settling_time_s"], color="0.3", ls=style, lw=1, label=c.upper())
+    axes[0].legend(fontsize=8)
     axes[0].set_yscale("log")
     fig.suptitle("learning curves: mean over seeds, band = min..max")
     fig.tight_layout()

@@ -14,6 +14,7 @@ pytest.importorskip("torch")
 from agents.compare import zoo_models  # noqa: E402
 from agents.config import ConfigError, load_config, parse_override  # noqa: E402
 from agents.model_io import AgentLoadError, load_agent  # noqa: E402
+from agents.curves import curves_by_algo, plot_learning_curves  # noqa: E402
 from agents.train import find_checkpoint, train  # noqa: E402
 from presliding_env.benchmark import Scenario, evaluate, summarize  # noqa: E402
 from presliding_env.references import settling_move  # noqa: E402
@@ -64,6 +65,10 @@ def test_train_resume_evaluate(tmp_path):
     assert len(recs) == 1 and np.isfinite(recs[0]["iae_mm_s"])
     with pytest.raises(FileExistsError):
         train("sac", "PreslidingAxis-v0", out, timesteps=300)
+    curves = curves_by_algo([out])
+    assert list(curves["sac"]["steps"]) == [200] and curves["sac"]["median_settling_ms"].shape == (1, 1)
+    plot_learning_curves([out], tmp_path / "curves.png")
+    assert (tmp_path / "curves.png").stat().st_size > 10_000
 
 
 def test_load_errors(tmp_path):
