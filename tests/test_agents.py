@@ -13,8 +13,8 @@ pytest.importorskip("torch")
 
 from agents.compare import zoo_models  # noqa: E402
 from agents.config import ConfigError, load_config, parse_override  # noqa: E402
-from agents.model_io import AgentLoadError, load_agent  # noqa: E402
 from agents.curves import curves_by_algo, plot_learning_curves  # noqa: E402
+from agents.model_io import AgentLoadError, load_agent  # noqa: E402
 from agents.train import find_checkpoint, train  # noqa: E402
 from presliding_env.benchmark import Scenario, evaluate, summarize  # noqa: E402
 from presliding_env.references import settling_move  # noqa: E402
