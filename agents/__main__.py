@@ -158,7 +158,9 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--n-envs", type=positive_int, help="parallel envs in the native vector env (default: config)")
     t.add_argument("--out", type=Path, help="run directory (default runs/<algo>-<env>-seed<seed>)")
     t.add_argument("--resume", action="store_true", help="continue the run in --out from its last checkpoint")
-    t.add_argument("--threads", type=positive_int, help="torch threads (default: torch's choice)")
+    t.add_argument(
+        "--threads", type=positive_int, default=1, help="torch threads (default 1: faster than 2 for these small nets)"
+    )
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
     t.add_argument("--verbose", type=int, default=0, help="SB3 verbosity (0, 1, 2)")
     t.set_defaults(func=cmd_train)

@@ -2,8 +2,8 @@
 
 Run: python bench/bench_sb3.py [--steps 3000]
 
-* SAC on PreslidingAxis-v0 vs the same SAC on Pendulum-v1 (both one env, same network and
-  update schedule), measured in this run: the ratio of steps/s is the share of time left to
+* SAC on PreslidingAxis-v0 vs the same SAC on Pendulum-v1 (both one env, 64x64 networks as
+  in agents/configs, one gradient step per env step), interleaved twice in this run: the ratio of steps/s is the share of time left to
   the learner (goal ≥ 0.9: the env costs < 10 %).
 * PPO on PreslidingAxis-v0 with the native vector env (presliding_env.sb3.SB3VecEnv) vs PPO
   with DummyVecEnv of single envs, same n_envs and hyperparameters.
@@ -52,7 +52,7 @@ def sac_rate(env_id: str, steps: int) -> float:
     timer.warmup = 300
     env = gym.make(env_id)
     model = SAC("MlpPolicy", env, learning_starts=200, batch_size=256, train_freq=1, gradient_steps=1, seed=0,
-                device="cpu")  # fmt: skip
+                device="cpu", policy_kwargs={"net_arch": [64, 64]})  # fmt: skip
     model.learn(steps + timer.warmup, callback=timer.callback)
     return timer.rate
 
@@ -74,20 +74,25 @@ def ppo_rate(native: bool, n_envs: int, steps: int) -> float:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--steps", type=int, default=3000, help="timed SAC steps per env (PPO: 30x)")
+    ap.add_argument("--steps", type=int, default=1500, help="timed SAC steps per run (PPO: 60x)")
     ap.add_argument("--n-envs", type=int, default=32, help="PPO envs")
+    ap.add_argument("--threads", type=int, default=1, help="torch threads (default 1, as agents train uses)")
     args = ap.parse_args()
     import torch
 
-    print(f"torch {torch.__version__}, {torch.get_num_threads()} threads")
-    ours = sac_rate("PreslidingAxis-v0", args.steps)
-    pend = sac_rate("Pendulum-v1", args.steps)
+    torch.set_num_threads(args.threads)
+    print(f"torch {torch.__version__}, {torch.get_num_threads()} thread(s)")
+    ours, pend = [], []
+    for _ in range(2):  # interleaved, so drifts in machine load hit both alike
+        ours.append(sac_rate("PreslidingAxis-v0", args.steps))
+        pend.append(sac_rate("Pendulum-v1", args.steps))
+    o, q = sum(ours) / 2, sum(pend) / 2
+    runs = ", ".join(f"{a:.0f}/{b:.0f}" for a, b in zip(ours, pend, strict=True))
     print(
-        f"SAC  PreslidingAxis-v0 {ours:8.1f} steps/s | Pendulum-v1 {pend:8.1f} steps/s | ratio {ours / pend:.2f} "
-        f"(goal >= 0.9)"
+        f"SAC  PreslidingAxis-v0 {o:8.1f} steps/s | Pendulum-v1 {q:8.1f} steps/s | ratio {o / q:.2f} (goal >= 0.9; {runs})"
     )
-    native = ppo_rate(True, args.n_envs, 30 * args.steps)
-    dummy = ppo_rate(False, args.n_envs, 30 * args.steps)
+    native = ppo_rate(True, args.n_envs, 60 * args.steps)
+    dummy = ppo_rate(False, args.n_envs, 60 * args.steps)
     print(
         f"PPO  native vector env {native:8.0f} steps/s | DummyVecEnv of {args.n_envs} single envs {dummy:8.0f} "
         f"steps/s | ratio {native / dummy:.2f}"
