@@ -91,7 +91,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     import subprocess
     import time
 
-    runs, procs = [], []
+    runs: list[Path] = []
+    procs: list[tuple[str, int, subprocess.Popen]] = []
     pending = [(a, s) for a in args.algos for s in args.seeds]
     t0 = time.perf_counter()
     while pending or procs:

@@ -3,8 +3,8 @@
 Run: python bench/bench_sb3.py [--steps 3000]
 
 * SAC on PreslidingAxis-v0 vs the same SAC on Pendulum-v1 (both one env, 64x64 networks as
-  in agents/configs, one gradient step per env step), interleaved twice in this run: the ratio of steps/s is the share of time left to
-  the learner (goal ≥ 0.9: the env costs < 10 %).
+  in agents/configs, one gradient step per env step), interleaved twice in this run: the
+  ratio of steps/s is the share of time left to the learner (goal ≥ 0.9: the env costs < 10 %).
 * PPO on PreslidingAxis-v0 with the native vector env (presliding_env.sb3.SB3VecEnv) vs PPO
   with DummyVecEnv of single envs, same n_envs and hyperparameters.
 Setup, compilation and SB3's first rollout are excluded from the timings.
@@ -89,7 +89,8 @@ def main() -> None:
     o, q = sum(ours) / 2, sum(pend) / 2
     runs = ", ".join(f"{a:.0f}/{b:.0f}" for a, b in zip(ours, pend, strict=True))
     print(
-        f"SAC  PreslidingAxis-v0 {o:8.1f} steps/s | Pendulum-v1 {q:8.1f} steps/s | ratio {o / q:.2f} (goal >= 0.9; {runs})"
+        f"SAC  PreslidingAxis-v0 {o:8.1f} steps/s | Pendulum-v1 {q:8.1f} steps/s | ratio {o / q:.2f}"
+        f" (goal >= 0.9; {runs})"
     )
     native = ppo_rate(True, args.n_envs, 60 * args.steps)
     dummy = ppo_rate(False, args.n_envs, 60 * args.steps)

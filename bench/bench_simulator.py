@@ -46,7 +46,10 @@ def main() -> None:
         closed_loop_step.py_func(s2, p, ref.x_ref_mm[k], 0.0, 0.0)
     python = k_py / (time.perf_counter() - t0)
 
-    code = "import time;t=time.perf_counter();import presliding_env as pe;pe.simulate(pe.settling_move(0.1,hold_s=0.01),'p-pi-fffo');print(time.perf_counter()-t)"
+    code = (
+        "import time;t=time.perf_counter();import presliding_env as pe;"
+        "pe.simulate(pe.settling_move(0.1,hold_s=0.01),'p-pi-fffo');print(time.perf_counter()-t)"
+    )
     cached = float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True).stdout)
     cold = subprocess.run(
         [sys.executable, "-c", code],

@@ -47,7 +47,9 @@ def _scatter_settling(ax: Any, records: list[dict[str, Any]], title: str) -> Non
         t = [r["settling_time_s"] if r["settling_time_s"] is not None else tmax for r in rs]
         ax.scatter(d, [1e3 * x for x in t], s=14, alpha=0.7, label=c)
     ax.axhline(1e3 * tmax, color="0.6", lw=0.8, ls=":")
-    ax.text(0.011, 1e3 * tmax * 0.97, "never settled", va="top", fontsize=8, color="0.4")
+    ax.text(
+        0.01, 1e3 * tmax * 0.97, "never settled", va="top", fontsize=8, color="0.4", transform=ax.get_yaxis_transform()
+    )
     ax.set_xscale("log")
     ax.set_xlabel("|move distance| [mm]")
     ax.set_ylabel("settling time into ±0.01 mm [ms]")
