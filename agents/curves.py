@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import warnings
 from collections import defaultdict
 from pathlib import Path
 
@@ -59,8 +60,10 @@ def plot_learning_curves(runs: list[Path], path: Path) -> None:
     for ax, (key, label) in zip(axes, panels, strict=True):
         for algo, d in data.items():
             y = d[key]
-            mean = np.nanmean(y, axis=0)
-            lo, hi = np.nanmin(y, axis=0), np.nanmax(y, axis=0)
+            with warnings.catch_warnings():  # steps without any finished episode yet are NaN
+                warnings.simplefilter("ignore", RuntimeWarning)
+                mean = np.nanmean(y, axis=0)
+                lo, hi = np.nanmin(y, axis=0), np.nanmax(y, axis=0)
             ax.plot(d["steps"], mean, label=f"{algo.upper()} (n={y.shape[0]} seeds)")
             ax.fill_between(d["steps"], lo, hi, alpha=0.2)
         ax.set_xlabel("environment steps")

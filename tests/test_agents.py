@@ -117,3 +117,15 @@ def test_cli_help_bad_argument_missing_model():
     assert r.returncode == 2 and "error:" in r.stderr and "Traceback" not in r.stderr
     r = _cli("evaluate", "--model", "no/such/dir")
     assert r.returncode == 2 and "does not exist" in r.stderr and "Traceback" not in r.stderr
+
+
+@pytest.mark.slow
+def test_sac_learns_to_beat_ppi_in_40k_steps(tmp_path):
+    """The shipped recipe, shortened: after 40k steps the best checkpoint settles the
+    evaluation suite faster than P-PI (about 15 min on 2 cores; `pytest -m slow`)."""
+    out = train("sac", "PreslidingAxis-v0", tmp_path / "sac", timesteps=40_000, progress_bar=False)
+    agent = load_agent(out)
+    ours = summarize(evaluate(agent, "settle", size="reduced", name="agent"))[0]
+    ppi = summarize(evaluate("p-pi", "settle", size="reduced"))[0]
+    assert ours["fraction_settled"] >= 0.95
+    assert ours["median_settling_time_s"] < 0.5 * ppi["median_settling_time_s"]
