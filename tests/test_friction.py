@@ -135,3 +135,15 @@ def test_gms_validation():
 def test_bad_friction_parameters(spec, match):
     with pytest.raises(ValueError, match=match):
         make_friction(spec)
+
+
+def test_gms_reversal_never_flips_an_element():
+    """Slip slowly (|S| ≈ Fs), then reverse fast (|S| → Fc < |Fi|): an element whose force
+    opposes the new motion unloads continuously — it must not jump to the other threshold
+    (the bug behind an 8 µm kernel-vs-Radau mismatch)."""
+    slow = np.linspace(0.0, 0.05, 5001)  # 1e-5 mm per 1e-4 s = 0.1 mm/s: all elements slip
+    fast = 0.05 - np.arange(1, 11) * 0.002  # then 20 mm/s the other way
+    f = drive_friction("gms", np.concatenate([slow, fast]))
+    jumps = np.abs(np.diff(f))
+    k_total = sum(make_friction("gms").stiffness_nm_mm)
+    assert jumps.max() <= k_total * 0.002 * 1.0001  # at most the elastic change of one step

@@ -24,9 +24,7 @@ def reversal_profile(n_steps):
         "dahl",
         "coulomb",
         "none",
-        pytest.param(
-            "gms", marks=pytest.mark.xfail(reason="GMS kernel and ODE reference differ by ~8 µm; open", strict=False)
-        ),
+        "gms",
     ],
 )
 def test_default_substeps_match_solve_ivp_rigid(friction):

@@ -147,7 +147,7 @@ def advance(s, p, dx: float, h: float) -> float:
         else:  # sticking, or reversed out of slip
             fi = fi + p[FP0 + P_K0 + i] * dx
             limit = alpha * s_abs
-            if abs(fi) >= limit:
+            if abs(fi) >= limit and fi * d > 0.0:  # stretched to its threshold in the motion direction
                 fi = d * limit
                 mode = d
             else:
