@@ -143,6 +143,14 @@ def cmd_curves(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_benchmark_output_args(parser: argparse.ArgumentParser, plot_help: str) -> None:
+    """--seeds, --size, --json, --plot: shared by evaluate and compare."""
+    parser.add_argument("--seeds", type=parse_seeds, default=[0], help="e.g. 0-4 or 0,3 (default 0)")
+    parser.add_argument("--size", choices=("full", "reduced"), default="full", help="reduced: fewer distances")
+    parser.add_argument("--json", type=Path, help="write records + summary as JSON")
+    parser.add_argument("--plot", type=Path, help=plot_help)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m agents", description=__doc__)
     sub = p.add_subparsers(dest="command", required=True)
@@ -171,19 +179,13 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--env", help="fail unless the model was trained on this env id")
     e.add_argument("--final", action="store_true", help="use model.zip rather than best_model.zip")
     e.add_argument("--suite", choices=SUITES, default="settle", help="scenario suite (default settle)")
-    e.add_argument("--seeds", type=parse_seeds, default=[0], help="e.g. 0-4 or 0,3 (default 0)")
-    e.add_argument("--size", choices=("full", "reduced"), default="full", help="reduced: fewer distances")
-    e.add_argument("--json", type=Path, help="write records + summary as JSON")
-    e.add_argument("--plot", type=Path, help="write settling time vs distance PNG")
+    _add_benchmark_output_args(e, "write settling time vs distance PNG")
     e.set_defaults(func=cmd_evaluate)
 
     c = sub.add_parser("compare", help="headline table: P-PI, P-PI-FFFO and the shipped agents on all suites")
     c.add_argument("--models", nargs="*", type=Path, help="agent directories (default: every agents/zoo/* model)")
     c.add_argument("--suites", type=parse_suites, default=list(SUITES), help="comma list (default paper,settle,robust)")
-    c.add_argument("--seeds", type=parse_seeds, default=[0], help="e.g. 0-4 (default 0)")
-    c.add_argument("--size", choices=("full", "reduced"), default="full", help="reduced: fewer distances")
-    c.add_argument("--json", type=Path, help="write records + summary as JSON")
-    c.add_argument("--plot", type=Path, help="write one settling-time panel per suite as PNG")
+    _add_benchmark_output_args(c, "write one settling-time panel per suite as PNG")
     c.set_defaults(func=cmd_compare)
 
     w = sub.add_parser("sweep", help="train several algos x seeds at one step budget and plot learning curves")

@@ -18,30 +18,13 @@ from typing import Any
 
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
-from stable_baselines3.common.vec_env import VecNormalize
 
 from presliding_env.benchmark import evaluate, make_suite, summarize
 
-from .model_io import POLICY_ENV_KEYS, VECNORM_FILE
+from .model_io import POLICY_ENV_KEYS, VECNORM_FILE, FrozenPolicy
 
 EVAL_FILE = "evaluations.jsonl"
 EVAL_SEED = 1000  # scenario draw of the training evaluation (the benchmark uses seed 0)
-
-
-class _FrozenPolicy:
-    """The model's deterministic policy with a snapshot of the observation statistics."""
-
-    def __init__(self, model: Any, normalizer: VecNormalize | None, env_kwargs: dict[str, Any], name: str) -> None:
-        self.model = model
-        self.normalizer = normalizer
-        self.env_kwargs = env_kwargs
-        self.name = name
-
-    def normalize_obs(self, obs: np.ndarray) -> np.ndarray:
-        return obs if self.normalizer is None else np.asarray(self.normalizer.normalize_obs(obs))
-
-    def predict(self, obs, state=None, episode_start=None, deterministic=True):
-        return self.model.predict(obs, state=state, episode_start=episode_start, deterministic=True)
 
 
 def score_key(summary: dict[str, Any]) -> tuple[float, float]:
@@ -91,7 +74,7 @@ class SettlingEvalCallback(BaseCallback):
         if frozen is not None:
             frozen.venv = None  # type: ignore[assignment]
             frozen.training = False
-        policy = _FrozenPolicy(self.model, frozen, self.policy_env_kwargs, "agent")
+        policy = FrozenPolicy(self.model, frozen, self.policy_env_kwargs, "agent")
         summary = summarize(evaluate(policy, self.scenarios, seeds=[self.seed]))[0]
         returns = [ep["r"] for ep in self.model.ep_info_buffer] if self.model.ep_info_buffer else []
         row = {

@@ -54,26 +54,33 @@ def write_config(run_dir: Path, info: dict[str, Any]) -> None:
     (run_dir / CONFIG_FILE).write_text(json.dumps(data, indent=2, default=str))
 
 
-class Agent:
-    """A trained residual policy ready for the benchmark (deterministic, normalization frozen)."""
+class FrozenPolicy:
+    """A model's deterministic policy with frozen observation normalization: what
+    :func:`presliding_env.benchmark.evaluate` runs (``predict``, ``normalize_obs``, ``env_kwargs``)."""
 
-    def __init__(self, model: Any, normalizer: Any, config: dict[str, Any], name: str) -> None:
+    def __init__(self, model: Any, normalizer: Any, env_kwargs: dict[str, Any], name: str) -> None:
         self.model = model
         self.normalizer = normalizer
-        self.config = config
+        self.env_kwargs = env_kwargs
         self.name = name
-        self.env_id = config["env_id"]
-        spec_kwargs = _registered_kwargs(self.env_id)
-        merged = {**spec_kwargs, **config.get("env_kwargs", {})}
-        self.env_kwargs = {k: v for k, v in merged.items() if k in POLICY_ENV_KEYS}
 
     def normalize_obs(self, obs: np.ndarray) -> np.ndarray:
         if self.normalizer is None:
             return obs
-        return self.normalizer.normalize_obs(obs)
+        return np.asarray(self.normalizer.normalize_obs(obs))
 
     def predict(self, obs, state=None, episode_start=None, deterministic: bool = True):
         return self.model.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
+
+
+class Agent(FrozenPolicy):
+    """A trained residual policy loaded from a run or zoo directory, with its config."""
+
+    def __init__(self, model: Any, normalizer: Any, config: dict[str, Any], name: str) -> None:
+        self.config = config
+        self.env_id = config["env_id"]
+        merged = {**_registered_kwargs(self.env_id), **config.get("env_kwargs", {})}
+        super().__init__(model, normalizer, {k: v for k, v in merged.items() if k in POLICY_ENV_KEYS}, name)
 
 
 def _registered_kwargs(env_id: str) -> dict[str, Any]:

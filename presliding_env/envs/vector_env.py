@@ -12,15 +12,25 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from .. import layout as L
 from .._validate import check_int
 from ..simulate import N_REC
-from .axis_env import PreslidingAxisEnv, step_info
-from .kernels import EP_END_STEP, EP_ERROR, EP_IN_BAND_STEPS, EP_K, EP_U, N_EP, REF_PAD, vector_step, vector_step_serial
+from .axis_env import SUCCESS_HOLD_S, PreslidingAxisEnv
+from .kernels import (
+    BAND_MM,
+    EP_END_STEP,
+    EP_ERROR,
+    EP_IN_BAND_STEPS,
+    EP_K,
+    EP_U,
+    N_EP,
+    REF_PAD,
+    vector_step,
+    vector_step_serial,
+)
 
 PARALLEL_MIN_ENVS = 64  # below this, one thread is faster than numba's parallel loop
 
@@ -79,7 +89,7 @@ class PreslidingAxisVectorEnv(VectorEnv):
         self._truncated = np.zeros(n, dtype=np.bool_)
         self._ref_done = np.zeros(n, dtype=np.bool_)
         self._elapsed = np.zeros(n, dtype=np.int64)
-        self._limit = np.full(n, max_episode_steps or np.iinfo(np.int64).max, dtype=np.int64)
+        self._limit = max_episode_steps or np.iinfo(np.int64).max
         self._autoreset = np.zeros(n, dtype=np.bool_)
         self._active = np.ones(n, dtype=np.bool_)
         self._no_rec = np.zeros((n, 1, N_REC))
@@ -217,20 +227,15 @@ class PreslidingAxisVectorEnv(VectorEnv):
             "torque_nm": ep[:, EP_U].copy(),
             "base_torque_nm": s[:, L.U_BASE].copy(),
             "friction_nm": s[:, L.FRICTION_NM].copy(),
-            "in_band": np.abs(ep[:, EP_ERROR]) <= 0.01,
-            "is_success": (ep[:, EP_IN_BAND_STEPS] * dt >= 0.05) & (k >= ep[:, EP_END_STEP]),
+            "in_band": np.abs(ep[:, EP_ERROR]) <= BAND_MM,
+            "is_success": (ep[:, EP_IN_BAND_STEPS] * dt >= SUCCESS_HOLD_S) & (k >= ep[:, EP_END_STEP]),
         }
         for key in list(info):
             info["_" + key] = mask.copy()
         return info
 
-    def single_info(self, i: int) -> dict[str, Any]:
-        """Sub-env i's last step info as the single env reports it (with reward terms)."""
-        e = self.envs[i]
-        return step_info(e._s, e._p, e._ep, e._x_ref_ext, int(e._ep[EP_K]) - 1)
-
     def close_extras(self, **kwargs: Any) -> None:
         self.envs = []
 
 
-__all__ = ["PreslidingAxisVectorEnv", "spaces"]
+__all__ = ["PreslidingAxisVectorEnv"]
