@@ -27,14 +27,14 @@ from dataclasses import asdict, dataclass, field
 from typing import Any, ClassVar
 
 import numpy as np
-from numba import njit
 
 from . import layout as L
+from ._jit import kernel
 from ._validate import check_range
 from .friction.twosep import TwoSEPParams, lag_update, presliding_update
 
 
-@njit(cache=True)
+@kernel
 def fffo_step(s, p, v_in: float) -> float:
     """One FFFO sample; returns the friction estimate F̂ to add to the PI output."""
     ts = p[L.TS]
@@ -58,7 +58,7 @@ def fffo_step(s, p, v_in: float) -> float:
     return fhat
 
 
-@njit(cache=True)
+@kernel
 def controller_step(s, p, x_ref: float, u_residual: float) -> float:
     """Reference controller + residual → saturated torque command [Nm]. Updates s."""
     ts = p[L.TS]

@@ -9,15 +9,14 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
 from . import layout as L
+from ._jit import kernel
 from .control import controller_step
 from .plant import plant_advance
 from .sensors import sensor_read
 
 
-@njit(cache=True)
+@kernel
 def closed_loop_step(s, p, x_ref: float, u_residual: float, noise: float) -> float:
     """Advance one control period; returns the torque applied to the plant [Nm].
 

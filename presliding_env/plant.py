@@ -23,15 +23,14 @@ clamped, velocity into the stop zeroed) and ``state[END_STOP]`` is set.
 
 from __future__ import annotations
 
-from numba import njit
-
 from . import layout as L
+from ._jit import kernel
 from .friction.dahl import dahl_slope, dahl_update
 from .friction.dispatch import friction_advance, friction_tangent
 from .friction.stribeck import sign
 
 
-@njit(cache=True)
+@kernel
 def _bearing_tangent(s, p, v_pred: float, h: float):
     fc = p[L.FB_FC]
     if fc <= 0.0:
@@ -39,7 +38,7 @@ def _bearing_tangent(s, p, v_pred: float, h: float):
     return s[L.FB0], h * dahl_slope(s[L.FB0], sign(v_pred), fc, p[L.FB_SIGMA])
 
 
-@njit(cache=True)
+@kernel
 def _bearing_advance(s, p, dx: float) -> float:
     fc = p[L.FB_FC]
     if fc <= 0.0:
@@ -49,7 +48,7 @@ def _bearing_advance(s, p, dx: float) -> float:
     return f
 
 
-@njit(cache=True)
+@kernel
 def _end_stops(s, p) -> None:
     if s[L.X_T] < p[L.X_MIN]:
         s[L.X_T] = p[L.X_MIN]
@@ -63,7 +62,7 @@ def _end_stops(s, p) -> None:
         s[L.END_STOP] = 1.0
 
 
-@njit(cache=True)
+@kernel
 def _rigid_substep(s, p, u: float, h: float) -> None:
     m = p[L.M_MOTOR] + p[L.M_TABLE]
     c = p[L.VISC_T] + p[L.VISC_M]
@@ -85,7 +84,7 @@ def _rigid_substep(s, p, u: float, h: float) -> None:
     s[L.V_M] = s[L.V_T]
 
 
-@njit(cache=True)
+@kernel
 def nut_force(delta: float, dv: float, k: float, c: float, half_gap: float) -> float:
     """Force through the nut for relative position delta = x_m − x_t and velocity dv."""
     if delta > half_gap:
@@ -95,7 +94,7 @@ def nut_force(delta: float, dv: float, k: float, c: float, half_gap: float) -> f
     return 0.0
 
 
-@njit(cache=True)
+@kernel
 def _two_mass_substep(s, p, u: float, h: float) -> None:
     mm, mt = p[L.M_MOTOR], p[L.M_TABLE]
     k, c, half = p[L.K_SCREW], p[L.C_SCREW], 0.5 * p[L.BACKLASH]
@@ -135,7 +134,7 @@ def _two_mass_substep(s, p, u: float, h: float) -> None:
     s[L.COUPLING_NM] = nut_force(s[L.X_M] - s[L.X_T], s[L.V_M] - s[L.V_T], k, c, half)
 
 
-@njit(cache=True)
+@kernel
 def _gap_crossing_fraction(s, p, h: float) -> float:
     """Fraction of the next step after which the nut is predicted to change contact state."""
     half = 0.5 * p[L.BACKLASH]
@@ -158,7 +157,7 @@ def _gap_crossing_fraction(s, p, h: float) -> float:
     return theta
 
 
-@njit(cache=True)
+@kernel
 def plant_advance(s, p, u: float) -> None:
     """Advance the plant by one control period with torque u held constant (ZOH)."""
     n = int(p[L.N_SUB])

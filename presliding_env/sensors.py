@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
 from . import layout as L
+from ._jit import kernel
 
 
-@njit(cache=True)
+@kernel
 def quantize(x: float, resolution: float) -> float:
     """Round x to the nearest multiple of resolution (no-op for resolution <= 0)."""
     if resolution <= 0.0:
@@ -17,7 +16,7 @@ def quantize(x: float, resolution: float) -> float:
     return math.floor(x / resolution + 0.5) * resolution
 
 
-@njit(cache=True)
+@kernel
 def sensor_read(s, p, noise: float) -> None:
     """Sample the motor encoder; ``noise`` is a standard-normal draw scaled by NOISE_STD."""
     ts = p[L.TS]

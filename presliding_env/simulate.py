@@ -14,6 +14,7 @@ import numpy as np
 from numba import njit, prange
 
 from . import layout as L
+from ._jit import kernel
 from .control import Controller, make_controller
 from .friction import FrictionParams
 from .loop import closed_loop_step
@@ -25,7 +26,7 @@ REC_U_BASE, REC_U, REC_FRICTION, REC_FHAT, REC_V_CMD, REC_END_STOP = range(7, 13
 N_REC = 13
 
 
-@njit(cache=True)
+@kernel
 def record_plant(s, rec, k: int, x_ref: float) -> None:
     """The columns sampled at t_k before the controller runs (plant state, reference)."""
     rec[k, REC_T] = s[L.TIME]
@@ -37,7 +38,7 @@ def record_plant(s, rec, k: int, x_ref: float) -> None:
     rec[k, REC_END_STOP] = s[L.END_STOP]
 
 
-@njit(cache=True)
+@kernel
 def record_controller(s, rec, k: int, u: float) -> None:
     """The columns known after the controller ran in step k (encoder, torques, FFFO)."""
     rec[k, REC_X_MEAS] = s[L.X_MEAS]
@@ -48,7 +49,7 @@ def record_controller(s, rec, k: int, u: float) -> None:
     rec[k, REC_V_CMD] = s[L.V_CMD]
 
 
-@njit(cache=True)
+@kernel
 def run_episode(s, p, x_ref, u_residual, noise, rec) -> None:
     """Run len(x_ref) control steps from state s (modified in place) into rec[n, N_REC]."""
     for k in range(x_ref.size):

@@ -17,6 +17,7 @@ import numpy as np
 from numba import njit, prange
 
 from .. import layout as L
+from .._jit import kernel
 from ..loop import closed_loop_step
 from ..simulate import record_controller, record_plant
 
@@ -39,7 +40,7 @@ TERMINAL_STEP_COST_BASE = 2.0  # worst error term (−1) minus best (+1)
 TIME_SINCE_STOP_SCALE_S = 0.1  # the time-since-stop observation saturates at 1 after this
 
 
-@njit(cache=True)
+@kernel
 def reward_error_term(abs_error_mm: float) -> float:
     """+1 inside the band; −0.5·log10(|e|/band) outside, floored at −1.
 
@@ -50,12 +51,12 @@ def reward_error_term(abs_error_mm: float) -> float:
     return max(-1.0, -0.5 * math.log10(abs_error_mm / BAND_MM))
 
 
-@njit(cache=True)
+@kernel
 def _clip(x: float) -> float:
     return min(OBS_LIMIT, max(-OBS_LIMIT, x))
 
 
-@njit(cache=True)
+@kernel
 def write_obs(s, p, x_ref, v_ref, ep, out) -> None:
     """Observation of the current step into ``out`` (see the env docstring's table)."""
     k = int(ep[EP_K])
@@ -75,7 +76,7 @@ def write_obs(s, p, x_ref, v_ref, ep, out) -> None:
         out[9] = _clip((s[L.X_T] - s[L.X_M]) / 0.01)
 
 
-@njit(cache=True)
+@kernel
 def env_step(s, p, x_ref, v_ref, noise, ep, action: float, obs_out, rec, rec_k: int) -> tuple[float, bool, bool]:
     """One env step; returns (reward, terminated, reference_done).  ``reference_done`` is true
     on the step that uses the reference's last sample (the end of the hold window).
@@ -127,7 +128,7 @@ def env_step(s, p, x_ref, v_ref, noise, ep, action: float, obs_out, rec, rec_k: 
     return reward, terminated, reference_done
 
 
-@njit(cache=True)
+@kernel
 def _step_row(b, states, params, x_ref, v_ref, noise, ep, actions, obs, rewards, terminated, ref_done, rec, record):
     rec_k = int(ep[b, EP_K]) if record else -1
     r, t, d = env_step(states[b], params[b], x_ref[b], v_ref[b], noise[b], ep[b], actions[b], obs[b], rec[b], rec_k)
@@ -149,7 +150,7 @@ def vector_step(
             )
 
 
-@njit(cache=True)
+@kernel
 def vector_step_serial(
     states, params, x_ref, v_ref, noise, ep, actions, active, obs, rewards, terminated, ref_done, rec, record
 ):

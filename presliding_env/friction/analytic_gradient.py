@@ -11,10 +11,10 @@ coefficient the reduced closed-loop equation (seed eq. 16) needs.
 
 from __future__ import annotations
 
-from numba import njit
+from .._jit import kernel
 
 
-@njit(cache=True)
+@kernel
 def presliding_gradient(z: float, k0: float, z0: float) -> float:
     """∂F/∂z at presliding distance z [same units as k0]."""
     return k0 * z0 / (abs(z) + z0)

@@ -15,8 +15,7 @@ import math
 from dataclasses import dataclass
 from typing import ClassVar
 
-from numba import njit
-
+from .._jit import kernel
 from .._validate import check_range
 from ..layout import FP0, FT0
 from .base import ST_FORCE, ST_VEL, FrictionParams
@@ -73,12 +72,12 @@ class CoulombParams(FrictionParams):
         return self.fc_nm
 
 
-@njit(cache=True)
+@kernel
 def static_force(p, v: float) -> float:
     return stribeck_abs(v, p[FP0 + 1], p[FP0 + 2], p[FP0 + 3], p[FP0 + 4]) * math.tanh(v / p[FP0 + 6]) + p[FP0 + 5] * v
 
 
-@njit(cache=True)
+@kernel
 def tangent(s, p, v_pred: float, h: float):
     dv = 1e-6 * (abs(v_pred) + p[FP0 + 6])
     slope = (static_force(p, v_pred + dv) - static_force(p, v_pred - dv)) / (2.0 * dv)
@@ -87,7 +86,7 @@ def tangent(s, p, v_pred: float, h: float):
     return static_force(p, v_pred) - slope * v_pred, slope
 
 
-@njit(cache=True)
+@kernel
 def advance(s, p, dx: float, h: float) -> float:
     v = dx / h
     f = static_force(p, v)

@@ -14,8 +14,7 @@ import math
 from dataclasses import dataclass
 from typing import ClassVar
 
-from numba import njit
-
+from .._jit import kernel
 from .._validate import check_range
 from ..layout import FP0, FT0
 from .base import ST_FORCE, ST_VEL, FrictionParams
@@ -57,7 +56,7 @@ class DahlParams(FrictionParams):
         return self.fc_nm
 
 
-@njit(cache=True)
+@kernel
 def dahl_update(f: float, dx: float, fc: float, sigma: float) -> float:
     """Exact Dahl update of force f over displacement dx."""
     if dx == 0.0:
@@ -66,19 +65,19 @@ def dahl_update(f: float, dx: float, fc: float, sigma: float) -> float:
     return d * fc + (f - d * fc) * math.exp(-sigma * abs(dx) / fc)
 
 
-@njit(cache=True)
+@kernel
 def dahl_slope(f: float, d: float, fc: float, sigma: float) -> float:
     """∂F/∂x for motion in direction d."""
     s = sigma * (1.0 - d * f / fc)
     return s if s > 0.0 else 0.0
 
 
-@njit(cache=True)
+@kernel
 def tangent(s, p, v_pred: float, h: float):
     return s[FT0 + ST_FORCE], h * dahl_slope(s[FT0 + ST_FORCE], sign(v_pred), p[FP0 + 1], p[FP0 + 2])
 
 
-@njit(cache=True)
+@kernel
 def advance(s, p, dx: float, h: float) -> float:
     f = dahl_update(s[FT0 + ST_FORCE], dx, p[FP0 + 1], p[FP0 + 2])
     s[FT0 + ST_FORCE], s[FT0 + ST_VEL] = f, dx / h

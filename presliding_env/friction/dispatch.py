@@ -4,13 +4,12 @@
 
 from __future__ import annotations
 
-from numba import njit
-
+from .._jit import kernel
 from ..layout import FP0
 from . import coulomb, dahl, gms, lugre, none, twosep
 
 
-@njit(cache=True)
+@kernel
 def friction_tangent(s, p, v_pred: float, h: float):
     model = int(p[FP0])
     if model == 4:
@@ -26,7 +25,7 @@ def friction_tangent(s, p, v_pred: float, h: float):
     return none.tangent(s, p, v_pred, h)
 
 
-@njit(cache=True)
+@kernel
 def friction_advance(s, p, dx: float, h: float) -> float:
     model = int(p[FP0])
     if model == 4:

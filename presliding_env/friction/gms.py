@@ -18,8 +18,8 @@ from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
-from numba import njit
 
+from .._jit import kernel
 from .._validate import check_range
 from ..layout import FP0, FT0
 from .base import ST_FORCE, ST_VEL, FrictionParams
@@ -114,7 +114,7 @@ S_F0 = 3
 S_M0 = S_F0 + MAX_ELEMENTS
 
 
-@njit(cache=True)
+@kernel
 def tangent(s, p, v_pred: float, h: float):
     n = int(p[FP0 + 1])
     d = sign(v_pred)
@@ -126,7 +126,7 @@ def tangent(s, p, v_pred: float, h: float):
     return s[FT0 + ST_FORCE], h * k_stick
 
 
-@njit(cache=True)
+@kernel
 def advance(s, p, dx: float, h: float) -> float:
     n = int(p[FP0 + 1])
     v = dx / h

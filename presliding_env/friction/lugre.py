@@ -18,8 +18,7 @@ import math
 from dataclasses import dataclass
 from typing import ClassVar
 
-from numba import njit
-
+from .._jit import kernel
 from .._validate import check_range
 from ..layout import FP0, FT0
 from .base import ST_FORCE, ST_VEL, FrictionParams
@@ -100,7 +99,7 @@ class LuGreParams(FrictionParams):
 ST_Z = 2
 
 
-@njit(cache=True)
+@kernel
 def _sigma1(p, v: float) -> float:
     vd = p[FP0 + 8]
     if vd > 0.0:
@@ -108,7 +107,7 @@ def _sigma1(p, v: float) -> float:
     return p[FP0 + 6]
 
 
-@njit(cache=True)
+@kernel
 def tangent(s, p, v_pred: float, h: float):
     sigma0 = p[FP0 + 5]
     z = s[FT0 + ST_Z]
@@ -119,7 +118,7 @@ def tangent(s, p, v_pred: float, h: float):
     return sigma0 * z, (sigma0 * h + _sigma1(p, v_pred)) * slope + p[FP0 + 7]
 
 
-@njit(cache=True)
+@kernel
 def advance(s, p, dx: float, h: float) -> float:
     sigma0 = p[FP0 + 5]
     v = dx / h

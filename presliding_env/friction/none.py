@@ -5,8 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import ClassVar
 
-from numba import njit
-
+from .._jit import kernel
 from ..layout import FT0
 from .base import ST_FORCE, ST_VEL, FrictionParams
 
@@ -22,12 +21,12 @@ class NoFrictionParams(FrictionParams):
         return []
 
 
-@njit(cache=True)
+@kernel
 def tangent(s, p, v_pred: float, h: float):
     return 0.0, 0.0
 
 
-@njit(cache=True)
+@kernel
 def advance(s, p, dx: float, h: float) -> float:
     s[FT0 + ST_FORCE], s[FT0 + ST_VEL] = 0.0, dx / h
     return 0.0

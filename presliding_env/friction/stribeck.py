@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
+from .._jit import kernel
 
 
-@njit(cache=True)
+@kernel
 def stribeck_abs(v: float, fc: float, fs: float, vs: float, delta: float) -> float:
     """|S(v)| [Nm]; strictly positive, equal to Fs at v = 0."""
     r = abs(v / vs)
@@ -20,7 +20,7 @@ def stribeck_abs(v: float, fc: float, fs: float, vs: float, delta: float) -> flo
     return fc + (fs - fc) * math.exp(-e)
 
 
-@njit(cache=True)
+@kernel
 def stribeck(v: float, fc: float, fs: float, vs: float, delta: float) -> float:
     """Signed static friction curve S(v) [Nm]; 0 at v = 0."""
     if v > 0.0:
@@ -30,7 +30,7 @@ def stribeck(v: float, fc: float, fs: float, vs: float, delta: float) -> float:
     return 0.0
 
 
-@njit(cache=True)
+@kernel
 def sign(x: float) -> float:
     if x > 0.0:
         return 1.0

@@ -24,8 +24,7 @@ import math
 from dataclasses import dataclass
 from typing import ClassVar
 
-from numba import njit
-
+from .._jit import kernel
 from .._validate import check_range
 from ..layout import FP0, FT0
 from .base import ST_FORCE, ST_VEL, FrictionParams
@@ -86,7 +85,7 @@ class TwoSEPParams(FrictionParams):
 ST_Z1, ST_Z1R, ST_DIR = 2, 3, 4
 
 
-@njit(cache=True)
+@kernel
 def presliding_update(z1: float, z1r: float, direction: float, dx: float, fc: float, k: float):
     """Exact Masing-type presliding update for a displacement dx. Returns (z1, z1r, dir)."""
     if dx == 0.0:
@@ -102,7 +101,7 @@ def presliding_update(z1: float, z1r: float, direction: float, dx: float, fc: fl
     return z1, z1r, direction
 
 
-@njit(cache=True)
+@kernel
 def presliding_slope(z1: float, z1r: float, direction: float, d: float, fc: float, k: float) -> float:
     """∂z1/∂x for motion in direction d from the current state (K right after a reversal)."""
     if d == 0.0 or d != direction:
@@ -113,7 +112,7 @@ def presliding_slope(z1: float, z1r: float, direction: float, d: float, fc: floa
     return k * (fc - d * z1) / span
 
 
-@njit(cache=True)
+@kernel
 def lag_update(f: float, dz1: float, dx: float, v: float, fc, fs, vs, delta, b) -> float:
     """Exact update of the 2SEP force lag toward S(v) over the distance |dx|."""
     s_abs = stribeck_abs(v, fc, fs, vs, delta)
@@ -121,7 +120,7 @@ def lag_update(f: float, dz1: float, dx: float, v: float, fc, fs, vs, delta, b) 
     return s + (f + dz1 - s) * math.exp(-b * abs(dx) / s_abs)
 
 
-@njit(cache=True)
+@kernel
 def tangent(s, p, v_pred: float, h: float):
     """Linearization F(v⁺) ≈ a + b·v⁺ for a sub-step of length h."""
     d = sign(v_pred)
@@ -129,7 +128,7 @@ def tangent(s, p, v_pred: float, h: float):
     return s[FT0 + ST_FORCE], h * slope
 
 
-@njit(cache=True)
+@kernel
 def advance(s, p, dx: float, h: float) -> float:
     """Advance the state by displacement dx over time h; return the new force."""
     fc, fs, vs, delta, k, b = p[FP0 + 1], p[FP0 + 2], p[FP0 + 3], p[FP0 + 4], p[FP0 + 5], p[FP0 + 6]
