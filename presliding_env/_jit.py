@@ -12,4 +12,4 @@ from __future__ import annotations
 
 from numba import njit
 
-kernel = njit(cache=True, _nrt=False)
+kernel = njit(cache=True, _nrt=False, error_model="numpy")

@@ -46,7 +46,9 @@ def fffo_step(s, p, v_in: float) -> float:
     f_nom = lag_update(s[L.FN_F], z1 - z1_old, dx_meas, s[L.V_MEAS], fc, fs, vs, delta, b)
     s[L.FN_Z1], s[L.FN_Z1R], s[L.FN_DIR], s[L.FN_F] = z1, z1r, d, f_nom
     accel = (s[L.V_MEAS] - s[L.V_MEAS_PREV]) / ts
-    f_res = s[L.U_APPLIED] - p[L.N_M] * accel - f_nom  # eq. 18
+    f_raw = s[L.U_APPLIED] - p[L.N_M] * accel - f_nom  # eq. 18
+    tau = p[L.N_F_TAU]
+    f_res = s[L.FO_RESID] + ts / (tau + ts) * (f_raw - s[L.FO_RESID]) if tau > 0.0 else f_raw
     s[L.FO_RESID] = f_res
     # observer driven by the P-loop output (eqs. 19–21)
     dx_in = v_in * ts
@@ -222,6 +224,9 @@ def _default_nominal() -> TwoSEPParams:
     return TwoSEPParams(fc_nm=0.04, fs_nm=0.052, vs_mm_s=2.0, delta=1.0, k_nm_mm=16.0, b_nm_mm=1.0)
 
 
+TAU_DEFAULT = 0.0  # the seed's eq. 18 is unfiltered
+
+
 @dataclass(frozen=True)
 class PPIFFFO(Controller):
     """P-PI with the feed-forward friction observer (seed eqs. 17–21).
@@ -229,15 +234,24 @@ class PPIFFFO(Controller):
     ``nominal`` is the *identified* 2SEP model (default: the plant's 2SEP defaults with Fc,
     Fs and K 20 % low), ``nominal_inertia`` the identified inertia [Nm·s²/mm] (default
     3.1e-5, the default axis' total). Neither is taken from the plant automatically.
+    ``residual_filter_s`` [s], in [0, 1], low-passes the residual f of eq. 18 (first order;
+    0, the default, is the seed's unfiltered observer). On the two-mass axis the unfiltered
+    f carries the nut resonance into the torque during fast moves (README "Known limits").
     """
 
     name: ClassVar[str] = "p-pi-fffo"
     kind: ClassVar[int] = L.CTRL_FFFO
     nominal: TwoSEPParams = field(default_factory=_default_nominal)
     nominal_inertia: float = 3.1e-5
+    residual_filter_s: float = TAU_DEFAULT
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        object.__setattr__(
+            self,
+            "residual_filter_s",
+            check_range("PPIFFFO", "residual_filter_s", self.residual_filter_s, 0, 1, unit="s"),
+        )
         if isinstance(self.nominal, dict):
             object.__setattr__(self, "nominal", TwoSEPParams(**{k: v for k, v in self.nominal.items() if k != "model"}))
         if not isinstance(self.nominal, TwoSEPParams):
@@ -252,6 +266,7 @@ class PPIFFFO(Controller):
         super().pack_into(params)
         n = self.nominal
         params[L.N_M] = self.nominal_inertia
+        params[L.N_F_TAU] = self.residual_filter_s
         params[L.N_FC], params[L.N_FS], params[L.N_VS] = n.fc_nm, n.fs_nm, n.vs_mm_s
         params[L.N_DELTA], params[L.N_K], params[L.N_B] = n.delta, n.k_nm_mm, n.b_nm_mm
 

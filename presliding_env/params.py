@@ -39,7 +39,7 @@ class AxisParams:
     stroke_max_mm          mm         400       upper end stop, > stroke_min_mm
     max_speed_mm_s         mm/s       1480      velocity reference limit, (0, 1e5]
     control_period_s       s          5e-4      sampling time, [1e-5, 0.1]
-    substeps               –          20        plant sub-steps per control period, [1, 10000]
+    substeps               –          10        plant sub-steps per control period, [1, 10000]
     =====================  =========  ========  ============================================
 
     For ``kind="rigid"`` the two inertias add up to one mass carrying both frictions and
@@ -61,7 +61,7 @@ class AxisParams:
     stroke_max_mm: float = 400.0
     max_speed_mm_s: float = 1480.0
     control_period_s: float = 5e-4
-    substeps: int = 20
+    substeps: int = 10
 
     def __post_init__(self) -> None:
         o = "AxisParams"

@@ -66,19 +66,19 @@ def _end_stops(s, p) -> None:
 def _rigid_substep(s, p, u: float, h: float) -> None:
     m = p[L.M_MOTOR] + p[L.M_TABLE]
     c = p[L.VISC_T] + p[L.VISC_M]
-    ft = s[L.FT0 + 0]
     v = s[L.V_M]
-    v_pred = v + h / m * (u - ft - s[L.FB0] - c * v)
-    a_t, b_t = friction_tangent(s, p, v_pred, h)
-    a_b, b_b = _bearing_tangent(s, p, v_pred, h)
-    v_new = (m * v + h * (u - a_t - a_b)) / (m + h * (b_t + b_b + c))
-    dx = h * v_new
+    v_pred = v + 0.5 * h / m * (u - s[L.FRICTION_NM] - s[L.FB0] - c * v)
+    a_t, b_t = friction_tangent(s, p, v_pred, 0.5 * h)
+    a_b, b_b = _bearing_tangent(s, p, v_pred, 0.5 * h)
+    two_m = 2.0 * m / h
+    v_mid = (two_m * v + u - a_t - a_b) / (two_m + b_t + b_b + c)
+    dx = h * v_mid
     s[L.X_M] += dx
-    s[L.V_M] = v_new
+    s[L.V_M] = 2.0 * v_mid - v
     s[L.FRICTION_NM] = friction_advance(s, p, dx, h)
     _bearing_advance(s, p, dx)
     s[L.X_T] = s[L.X_M]
-    s[L.V_T] = v_new
+    s[L.V_T] = s[L.V_M]
     _end_stops(s, p)
     s[L.X_M] = s[L.X_T]
     s[L.V_M] = s[L.V_T]
@@ -95,66 +95,86 @@ def nut_force(delta: float, dv: float, k: float, c: float, half_gap: float) -> f
 
 
 @kernel
-def _two_mass_substep(s, p, u: float, h: float) -> None:
+def _two_mass_midpoint(s, p, u: float, h: float, side: float):
+    """Solve one implicit-midpoint step of length h for the mean velocities (vm̄, vt̄).
+
+    ``side`` is the nut contact during the step (+1 / −1 on the upper / lower gap edge,
+    0 free in the gap).
+    """
     mm, mt = p[L.M_MOTOR], p[L.M_TABLE]
     k, c, half = p[L.K_SCREW], p[L.C_SCREW], 0.5 * p[L.BACKLASH]
     cm, ct = p[L.VISC_M], p[L.VISC_T]
     vm, vt = s[L.V_M], s[L.V_T]
-    delta = s[L.X_M] - s[L.X_T]
-    if delta > half:
-        spring = k * (delta - half)
-        g = k * h + c
-    elif delta < -half:
-        spring = k * (delta + half)
-        g = k * h + c
+    if side != 0.0:
+        spring = k * (s[L.X_M] - s[L.X_T] - side * half)
+        g = 0.5 * k * h + c
     else:
         spring = 0.0
         g = 0.0
     f_nut0 = spring + (c * (vm - vt) if g > 0.0 else 0.0)
-    vt_pred = vt + h / mt * (f_nut0 - s[L.FT0] - ct * vt)
-    vm_pred = vm + h / mm * (u - f_nut0 - s[L.FB0] - cm * vm)
-    a_t, b_t = friction_tangent(s, p, vt_pred, h)
-    a_b, b_b = _bearing_tangent(s, p, vm_pred, h)
-    a11 = mm / h + b_b + cm + g
-    a22 = mt / h + b_t + ct + g
-    r1 = mm * vm / h + u - spring - a_b
-    r2 = mt * vt / h + spring - a_t
-    det = a11 * a22 - g * g
-    vm_new = (r1 * a22 + g * r2) / det
-    vt_new = (a11 * r2 + g * r1) / det
-    dxm = h * vm_new
-    dxt = h * vt_new
-    s[L.X_M] += dxm
-    s[L.X_T] += dxt
-    s[L.V_M] = vm_new
-    s[L.V_T] = vt_new
-    s[L.FRICTION_NM] = friction_advance(s, p, dxt, h)
-    _bearing_advance(s, p, dxm)
-    _end_stops(s, p)
-    s[L.COUPLING_NM] = nut_force(s[L.X_M] - s[L.X_T], s[L.V_M] - s[L.V_T], k, c, half)
+    inv_h = 1.0 / h
+    two_mm, two_mt = 2.0 * mm * inv_h, 2.0 * mt * inv_h
+    vt_pred = vt + (f_nut0 - s[L.FRICTION_NM] - ct * vt) / two_mt
+    vm_pred = vm + (u - f_nut0 - s[L.FB0] - cm * vm) / two_mm
+    a_t, b_t = friction_tangent(s, p, vt_pred, 0.5 * h)
+    a_b, b_b = _bearing_tangent(s, p, vm_pred, 0.5 * h)
+    a11 = two_mm + b_b + cm + g
+    a22 = two_mt + b_t + ct + g
+    r1 = two_mm * vm + u - spring - a_b
+    r2 = two_mt * vt + spring - a_t
+    inv_det = 1.0 / (a11 * a22 - g * g)
+    return (r1 * a22 + g * r2) * inv_det, (a11 * r2 + g * r1) * inv_det
 
 
 @kernel
-def _gap_crossing_fraction(s, p, h: float) -> float:
-    """Fraction of the next step after which the nut is predicted to change contact state."""
+def _two_mass_apply(s, p, vm_mid: float, vt_mid: float, h: float) -> None:
+    """Move both masses by h·v̄, set v⁺ = 2v̄ − v and advance the friction states."""
+    dxm = h * vm_mid
+    dxt = h * vt_mid
+    s[L.X_M] += dxm
+    s[L.X_T] += dxt
+    s[L.V_M] = 2.0 * vm_mid - s[L.V_M]
+    s[L.V_T] = 2.0 * vt_mid - s[L.V_T]
+    s[L.FRICTION_NM] = friction_advance(s, p, dxt, h)
+    _bearing_advance(s, p, dxm)
+    _end_stops(s, p)
+
+
+@kernel
+def _contact_side(delta: float, half: float) -> float:
+    """+1 / −1 when the nut presses on the upper / lower edge of the gap, 0 inside it."""
+    if delta > half:
+        return 1.0
+    if delta < -half:
+        return -1.0
+    return 0.0
+
+
+@kernel
+def _two_mass_substep(s, p, u: float, h: float) -> None:
+    """One sub-step; split where the step's own δ path crosses a gap edge (≤ 4 splits)."""
     half = 0.5 * p[L.BACKLASH]
-    delta = s[L.X_M] - s[L.X_T]
-    w = s[L.V_M] - s[L.V_T]
-    if w == 0.0:
-        return 1.0
-    delta_end = delta + h * w
-    inside0 = -half <= delta <= half
-    inside1 = -half <= delta_end <= half
-    if inside0 == inside1:
-        return 1.0
-    if inside0:  # closing the gap: reaches +half (w > 0) or −half (w < 0)
-        target = half if w > 0.0 else -half
-    else:  # leaving contact on the side it was on
-        target = half if delta > half else -half
-    theta = (target - delta) / (h * w)
-    if theta <= 1e-9 or theta >= 1.0:
-        return 1.0
-    return theta
+    left = h
+    side = _contact_side(s[L.X_M] - s[L.X_T], half)
+    vm_mid, vt_mid = _two_mass_midpoint(s, p, u, left, side)
+    for _ in range(4):
+        delta0 = s[L.X_M] - s[L.X_T]
+        delta1 = delta0 + left * (vm_mid - vt_mid)
+        side1 = _contact_side(delta1, half)
+        if side1 == side:
+            break
+        edge = side * half if side != 0.0 else side1 * half  # leaving contact / closing the gap
+        theta = (edge - delta0) / (delta1 - delta0)
+        if theta >= 1.0 - 1e-9:
+            break
+        if theta > 1e-9:
+            tau = theta * left
+            vm_a, vt_a = _two_mass_midpoint(s, p, u, tau, side)
+            _two_mass_apply(s, p, vm_a, vt_a, tau)
+            left -= tau
+        side = 0.0 if side != 0.0 else side1
+        vm_mid, vt_mid = _two_mass_midpoint(s, p, u, left, side)
+    _two_mass_apply(s, p, vm_mid, vt_mid, left)
 
 
 @kernel
@@ -167,10 +187,7 @@ def plant_advance(s, p, u: float) -> None:
             _rigid_substep(s, p, u, h)
     else:
         for _ in range(n):
-            theta = _gap_crossing_fraction(s, p, h)
-            if theta < 1.0:
-                _two_mass_substep(s, p, u, theta * h)
-                _two_mass_substep(s, p, u, (1.0 - theta) * h)
-            else:
-                _two_mass_substep(s, p, u, h)
+            _two_mass_substep(s, p, u, h)
+        half = 0.5 * p[L.BACKLASH]
+        s[L.COUPLING_NM] = nut_force(s[L.X_M] - s[L.X_T], s[L.V_M] - s[L.V_T], p[L.K_SCREW], p[L.C_SCREW], half)
     s[L.TIME] += p[L.TS]

@@ -111,9 +111,17 @@ class _Friction:
 
 
 def reference_simulate(
-    s0: np.ndarray, p: np.ndarray, x_ref: np.ndarray, rtol: float = 1e-10, atol: float = 1e-12
+    s0: np.ndarray,
+    p: np.ndarray,
+    x_ref: np.ndarray,
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+    method: str = "Radau",
 ) -> np.ndarray:
-    """Measured (unquantized) motor position at each sample, integrated with Radau.
+    """Measured (unquantized) motor position at each sample, integrated by ``solve_ivp``.
+
+    ``method`` is any of scipy's ("Radau", the default, suits every model; "LSODA" switches
+    to Adams where the problem is not stiff and is much faster on the two-mass axis).
 
     ``s0``/``p`` are the arrays of :func:`presliding_env.simulate.prepare`; the encoder
     should be unquantized and noise-free (``SensorParams(quantize=False)``) for a tight
@@ -224,7 +232,11 @@ def reference_simulate(
                 bearing.on_segment_start(np.array([y[4 + nz]]), direction(y[1], dy[1]))
             delta = y[0] - y[2]
             side = 0.0 if rigid or abs(delta) <= half else math.copysign(1.0, delta)
-            sol = solve_ivp(rhs, (t, t_end), y, method="Radau", rtol=rtol, atol=atol, events=make_events(side))
+            events = make_events(side)
+            try:
+                sol = solve_ivp(rhs, (t, t_end), y, method=method, rtol=rtol, atol=atol, events=events)
+            except ValueError:  # event root bracketing lost on LSODA's interpolant: redo with Radau
+                sol = solve_ivp(rhs, (t, t_end), y, method="Radau", rtol=rtol, atol=atol, events=events)
             y = sol.y[:, -1].copy()
             if sol.status == 1:  # stopped at an event: restart just past it with updated memory
                 t_ev = sol.t[-1]

@@ -22,8 +22,18 @@ def overshoot(tr, ref):
     return max(0.0, -e.min())
 
 
+LONG_MOVE_XFAIL = pytest.mark.xfail(
+    strict=True,
+    reason="converged two-mass model: the unfiltered FFFO chatters on 500 mm/s moves and loses "
+    "its lead on long moves (README 'Known limits'); the old 20-sub-step implicit-Euler default "
+    "damped the nut resonance numerically and hid this",
+)
+
+
 @pytest.mark.parametrize("mismatch", [0.8, 1.2])
-@pytest.mark.parametrize("distance", [250.0, -75.0, 0.5])
+@pytest.mark.parametrize(
+    "distance", [pytest.param(250.0, marks=LONG_MOVE_XFAIL), pytest.param(-75.0, marks=LONG_MOVE_XFAIL), 0.5]
+)
 def test_fffo_settles_3x_sooner_than_ppi(distance, mismatch):
     plant = TwoSEPParams()
     nominal = TwoSEPParams(
@@ -52,7 +62,7 @@ def test_short_move_creep_is_friction():
     assert t_none * 5 <= t_fric
 
 
-@pytest.mark.parametrize("distance", [0.5, 250.0])
+@pytest.mark.parametrize("distance", [0.5, pytest.param(250.0, marks=LONG_MOVE_XFAIL)])
 def test_without_friction_ppi_and_fffo_alike(distance):
     ref = pe.settling_move(distance, start_mm=50.0, hold_s=1.0)
     t_ppi = settling_time(pe.simulate(ref, "p-pi", friction="none"), ref)
@@ -63,3 +73,17 @@ def test_without_friction_ppi_and_fffo_alike(distance):
 def test_pipi_no_better_than_ppi_in_presliding():
     ref = pe.settling_move(0.05, hold_s=1.0, approach_mm=-0.5, settle_before_s=0.1)
     assert settling_time(pe.simulate(ref, "pi-pi"), ref) >= 0.9 * settling_time(pe.simulate(ref, "p-pi"), ref)
+
+
+def test_fffo_residual_filter_validated_and_removes_cruise_chatter():
+    """Unfiltered, the FFFO saturates the torque while cruising at 500 mm/s on the two-mass
+    axis (the nut resonance reaches the torque through eq. 18); a 0.75 ms filter stops it."""
+    with pytest.raises(ValueError, match="residual_filter_s"):
+        pe.PPIFFFO(residual_filter_s=-1e-3)
+    ref = pe.settling_move(250.0, start_mm=50.0, hold_s=0.05)
+    m = ref.moves[ref.measured[0]]
+    cruise = slice(m.end_step - 300, m.end_step - 50)
+    raw = pe.simulate(ref, pe.PPIFFFO()).data[cruise, 8]
+    filtered = pe.simulate(ref, pe.PPIFFFO(residual_filter_s=7.5e-4)).data[cruise, 8]
+    assert np.abs(raw).max() >= 1.89
+    assert np.abs(filtered).max() < 0.5

@@ -42,24 +42,55 @@ def test_default_substeps_match_solve_ivp_rigid(friction):
     assert np.max(np.abs(tr.x_motor_mm - x_ref)) < 0.5e-3
 
 
-@pytest.mark.parametrize("friction", ["2sep", "gms", "lugre"])
-def test_two_mass_default_substeps_converged(friction):
-    """Two-mass axis vs a 32× finer run of the same scheme.
+def reversal_profile_1s():
+    """1 s with five reversals (0.5, 0.2, 0.02, 0.32 and 0.01 mm moves at 500 mm/s)."""
+    b = ProfileBuilder(100.0).hold(0.005).move_to(100.5).hold(0.15).move_to(100.3).hold(0.15)
+    b = b.move_to(100.32).hold(0.15).move_to(100.0).hold(0.15).move_to(100.01).hold(0.45)
+    ref = b.build()
+    return pe.Reference(ref.x_ref_mm[:2000], ref.dt)
 
-    Without backlash the default is within 0.5 µm.  With the default 20 µm backlash the nut
-    impacts at speed leave a transient error of a few µm (README "Known limits"); the
-    median error stays below 0.5 µm and the peak below 5 µm.
-    """
-    ref = reversal_profile(420)
+
+@pytest.mark.parametrize(
+    "friction, n_steps",
+    [
+        ("2sep", 2000),
+        ("gms", 2000),
+        ("lugre", 2000),
+        ("dahl", 2000),
+        # A frictionless or Coulomb table floats in the 20 µm gap while the motor holds, and
+        # the reference stops at every contact chatter: 1 s costs it > 15 min, so these two
+        # run the first 0.21 s (both reversal moves, impacts included).
+        ("none", 420),
+        ("coulomb", 420),
+    ],
+)
+def test_two_mass_default_matches_solve_ivp(friction, n_steps):
+    """Default two-mass axis with 20 µm backlash vs LSODA (rtol 1e-9, events at velocity
+    reversals, nut contact changes and GMS stick→slip): measured position within 0.5 µm."""
+    pytest.importorskip("scipy")
+    from presliding_env.reference_solver import reference_simulate
+
+    ref = reversal_profile_1s() if n_steps == 2000 else reversal_profile(n_steps)
+    sensors = pe.SensorParams(quantize=False)  # a count flip would dominate a 0.5 µm check
+    tr = pe.simulate(ref, "p-pi", friction=friction, sensors=sensors)
+    s, p = prepare(ref, "p-pi", pe.AxisParams(), friction, sensors)
+    x_ref = reference_simulate(s, p, ref.x_ref_mm, rtol=1e-9, atol=1e-11, method="LSODA")
+    assert p[L.BACKLASH] == pytest.approx(0.02)
+    assert np.max(np.abs(tr.x_motor_mm - x_ref)) < 0.5e-3
+
+
+def test_two_mass_scheme_is_second_order_without_friction():
+    """Implicit midpoint on the nut and masses: halving h divides the error by about 4."""
+    ref = reversal_profile(200)
     sensors = pe.SensorParams(quantize=False)
-    for backlash, peak in ((0.0, 0.5e-3), (0.02, 5e-3)):
-        coarse = pe.simulate(ref, "p-pi", axis=pe.AxisParams(backlash_mm=backlash), friction=friction, sensors=sensors)
-        fine = pe.simulate(
-            ref, "p-pi", axis=pe.AxisParams(substeps=640, backlash_mm=backlash), friction=friction, sensors=sensors
-        )
-        err = np.abs(coarse.x_motor_mm - fine.x_motor_mm)
-        assert err.max() < peak
-        assert np.median(err) < 0.5e-3
+
+    def run(n):
+        axis = pe.AxisParams(substeps=n, backlash_mm=0.0, bearing_friction_nm=0.0)
+        return pe.simulate(ref, "p-pi", axis=axis, friction="none", sensors=sensors).x_motor_mm
+
+    fine = run(1280)
+    e10, e20 = (np.max(np.abs(run(n) - fine)) for n in (10, 20))
+    assert 3.0 < e10 / e20 < 5.0
 
 
 def test_backlash_motor_moves_freely_inside_dead_zone():

@@ -109,13 +109,32 @@ def _sigma1(p, v: float) -> float:
 
 @kernel
 def tangent(s, p, v_pred: float, h: float):
+    """F(v) ≈ a + b·v over a step of length h, linearized about v_pred.
+
+    The force of the step, σ0·z⁺ + σ1·(z⁺ − z)/h + σ2·v with z⁺ the exact bristle update, is
+    evaluated at v_pred; its slope (g held fixed) is floored at 0 for a stable solve, but
+    the value at v_pred is kept, so the σ1 term is right also while z relaxes from above
+    z_ss (the table accelerating out of the Stribeck region).
+    """
     sigma0 = p[FP0 + 5]
+    sigma1 = _sigma1(p, v_pred)
     z = s[FT0 + ST_Z]
     g = stribeck_abs(v_pred, p[FP0 + 1], p[FP0 + 2], p[FP0 + 3], p[FP0 + 4])
-    slope = 1.0 - sign(v_pred) * sigma0 * z / g  # ∂ż/∂v
-    if slope < 0.0:
-        slope = 0.0
-    return sigma0 * z, (sigma0 * h + _sigma1(p, v_pred)) * slope + p[FP0 + 7]
+    d = sign(v_pred)
+    if d == 0.0:
+        slope_z = h  # ∂z⁺/∂v at rest
+        z_new = z
+    else:
+        z_ss = d * g / sigma0
+        decay = math.exp(-sigma0 * abs(v_pred) * h / g)
+        z_new = z_ss + (z - z_ss) * decay
+        slope_z = (z_ss - z) * decay * sigma0 * h * d / g
+    k_damp = sigma0 + sigma1 / h
+    f_pred = sigma0 * z_new + sigma1 * (z_new - z) / h + p[FP0 + 7] * v_pred
+    b = k_damp * slope_z + p[FP0 + 7]
+    if b < 0.0:
+        b = 0.0
+    return f_pred - b * v_pred, b
 
 
 @kernel
