@@ -17,7 +17,7 @@ import time
 import gymnasium as gym
 import numpy as np
 
-import presliding_env  # noqa: F401
+import presliding_env
 
 
 def single_rate(env_id: str, steps: int) -> float:
@@ -25,7 +25,9 @@ def single_rate(env_id: str, steps: int) -> float:
     env.reset(seed=0)
     a = env.action_space.sample()
     for _ in range(100):  # warm-up (numba cache load, first calls)
-        env.step(a)
+        _, _, term, trunc, _ = env.step(a)
+        if term or trunc:
+            env.reset()
     env.reset(seed=0)
     t = time.perf_counter()
     for _ in range(steps):
@@ -70,9 +72,9 @@ def main() -> None:
         f"PreslidingAxis-v0 native vector {ours_v:,.0f} steps/s vs SyncVectorEnv of {min(n, 64)} single envs "
         f"{sync:,.0f} steps/s | ratio {ours_v / sync:.1f}"
     )
-    print(
-        f"(each PreslidingAxis step = one 500 µs control period = 20 plant sub-steps; {np.__name__} {np.__version__})"
-    )
+    print(f"PreslidingAxis-v0 native vector {ours_v:,.0f} vs single env {ours:,.0f} | ratio {ours_v / ours:.1f}")
+    n_sub = presliding_env.AxisParams().substeps
+    print(f"(each PreslidingAxis step = one 500 µs control period = {n_sub} plant sub-steps; numpy {np.__version__})")
 
 
 if __name__ == "__main__":

@@ -57,7 +57,7 @@ def main() -> None:
         text=True,
         env={**__import__("os").environ, "NUMBA_CACHE_DIR": __import__("tempfile").mkdtemp()},
     )
-    print("default axis: two-mass, 2SEP, P-PI-FFFO, 20 sub-steps per 500 µs period")
+    print(f"default axis: two-mass, 2SEP, P-PI-FFFO, {pe.AxisParams().substeps} sub-steps per 500 µs period")
     print(f"numba single trajectory : {single:12,.0f} control steps/s")
     print(f"numba batch of {nb} (prange): {batch:10,.0f} control steps/s  ({batch / single:.2f}x single)")
     print(f"plain Python (same code): {python:12,.0f} control steps/s  (numba {single / python:.0f}x faster)")

@@ -224,7 +224,7 @@ def _default_nominal() -> TwoSEPParams:
     return TwoSEPParams(fc_nm=0.04, fs_nm=0.052, vs_mm_s=2.0, delta=1.0, k_nm_mm=16.0, b_nm_mm=1.0)
 
 
-TAU_DEFAULT = 0.0  # the seed's eq. 18 is unfiltered
+TAU_DEFAULT = 1e-3  # the seed's eq. 18 is unfiltered (0); see the PPIFFFO docstring
 
 
 @dataclass(frozen=True)
@@ -234,9 +234,12 @@ class PPIFFFO(Controller):
     ``nominal`` is the *identified* 2SEP model (default: the plant's 2SEP defaults with Fc,
     Fs and K 20 % low), ``nominal_inertia`` the identified inertia [Nm·s²/mm] (default
     3.1e-5, the default axis' total). Neither is taken from the plant automatically.
-    ``residual_filter_s`` [s], in [0, 1], low-passes the residual f of eq. 18 (first order;
-    0, the default, is the seed's unfiltered observer). On the two-mass axis the unfiltered
-    f carries the nut resonance into the torque during fast moves (README "Known limits").
+    ``residual_filter_s`` [s], in [0, 1], low-passes the residual f of eq. 18 (first order,
+    default 1 ms; 0 is the seed's unfiltered observer). Unfiltered, f = u − m̂·â − F_n feeds
+    the motor-side acceleration back with the *total* inertia, which on the two-mass axis
+    exceeds the inertia the encoder sees above the nut resonance: at 500 mm/s, where the
+    2SEP lag no longer smooths f, the observer chatters at the torque limit. 0.75–2 ms
+    stops it and keeps the short-move benefit (README "Known limits").
     """
 
     name: ClassVar[str] = "p-pi-fffo"

@@ -49,8 +49,8 @@ def test_orderings_on_reduced_suite():
 
 @pytest.mark.xfail(
     strict=True,
-    reason="the paper suite's 250/75 mm moves at 500 mm/s: the unfiltered FFFO chatters on the "
-    "converged two-mass model (README 'Known limits')",
+    reason="the paper suite's stops follow 250/75 mm ramps at 500 mm/s: both loops settle on "
+    "the P-PI loop's slow pole there (README 'Known limits')",
 )
 def test_paper_suite_fffo_3x_sooner():
     paper = summarize(evaluate("p-pi", "paper") + evaluate("p-pi-fffo", "paper"))

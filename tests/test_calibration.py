@@ -24,9 +24,9 @@ def overshoot(tr, ref):
 
 LONG_MOVE_XFAIL = pytest.mark.xfail(
     strict=True,
-    reason="converged two-mass model: the unfiltered FFFO chatters on 500 mm/s moves and loses "
-    "its lead on long moves (README 'Known limits'); the old 20-sub-step implicit-Euler default "
-    "damped the nut resonance numerically and hid this",
+    reason="after a long 500 mm/s ramp both loops settle on the P-PI loop's slow pole (P-PI "
+    "without friction takes as long); the FFFO's old 3x lead there came from its chatter "
+    "(README 'Known limits')",
 )
 
 
@@ -62,7 +62,7 @@ def test_short_move_creep_is_friction():
     assert t_none * 5 <= t_fric
 
 
-@pytest.mark.parametrize("distance", [0.5, pytest.param(250.0, marks=LONG_MOVE_XFAIL)])
+@pytest.mark.parametrize("distance", [0.5, 250.0])
 def test_without_friction_ppi_and_fffo_alike(distance):
     ref = pe.settling_move(distance, start_mm=50.0, hold_s=1.0)
     t_ppi = settling_time(pe.simulate(ref, "p-pi", friction="none"), ref)
@@ -76,14 +76,14 @@ def test_pipi_no_better_than_ppi_in_presliding():
 
 
 def test_fffo_residual_filter_validated_and_removes_cruise_chatter():
-    """Unfiltered, the FFFO saturates the torque while cruising at 500 mm/s on the two-mass
-    axis (the nut resonance reaches the torque through eq. 18); a 0.75 ms filter stops it."""
+    """Unfiltered (the seed's eq. 18), the FFFO saturates the torque while cruising at
+    500 mm/s on the two-mass axis; the default 1 ms residual filter stops it."""
     with pytest.raises(ValueError, match="residual_filter_s"):
         pe.PPIFFFO(residual_filter_s=-1e-3)
     ref = pe.settling_move(250.0, start_mm=50.0, hold_s=0.05)
     m = ref.moves[ref.measured[0]]
     cruise = slice(m.end_step - 300, m.end_step - 50)
-    raw = pe.simulate(ref, pe.PPIFFFO()).data[cruise, 8]
-    filtered = pe.simulate(ref, pe.PPIFFFO(residual_filter_s=7.5e-4)).data[cruise, 8]
+    raw = pe.simulate(ref, pe.PPIFFFO(residual_filter_s=0.0)).data[cruise, 8]
+    default = pe.simulate(ref, "p-pi-fffo").data[cruise, 8]
     assert np.abs(raw).max() >= 1.89
-    assert np.abs(filtered).max() < 0.5
+    assert np.abs(default).max() < 0.5
