@@ -95,8 +95,10 @@ def test_bad_inputs():
         gym.make("PreslidingAxis-v0", randomize="insane")
     env = gym.make("PreslidingAxis-v0")
     env.reset(seed=0)
-    with pytest.raises(ValueError, match="finite"):
-        env.step(np.array([np.nan], np.float32))
+    for bad in (np.array([np.nan], np.float32), np.array([np.inf]), [0.1, 0.2], "0.5x", None):
+        with pytest.raises(ValueError, match="finite"):
+            env.unwrapped.step(bad)
+    env.step(0.25)  # a plain float is one finite value
     _, _, _, _, info = env.step(np.array([3.0], np.float32))
     assert info["clipped_actions"] == 1
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import gymnasium as gym
@@ -211,19 +212,20 @@ class PreslidingAxisEnv(gym.Env):
         self._ep[EP_END_STEP] = self._move.end_step
         self._obs = np.zeros(len(OBS_NAMES) + (len(PRIVILEGED_NAMES) if self.privileged else 0))
         write_obs(self._s, self._p, self._x_ref_ext, self._v_ref, self._ep, self._obs)
-        self._history: list[np.ndarray] = []
+        self._rec = np.empty((n + REF_PAD, N_REC))
+        self._n_rec = 0
 
     # -- stepping ---------------------------------------------------------------------------
     def step(self, action):
-        a_arr = np.asarray(action, dtype=np.float64).reshape(-1)
-        if a_arr.size != 1 or not np.all(np.isfinite(a_arr)):
-            raise ValueError(f"action must be one finite value in [-1, 1], got {action!r}")
+        a = action_value(action)
         k = int(self._ep[EP_K])
-        row = np.empty((1, N_REC))
+        i = self._n_rec
+        if i == self._rec.shape[0]:  # stepped past the reference: keep recording
+            self._rec = np.concatenate([self._rec, np.empty_like(self._rec)])
         reward, terminated, reference_done = env_step(
-            self._s, self._p, self._x_ref_ext, self._v_ref, self._noise, self._ep, float(a_arr[0]), self._obs, row, 0
+            self._s, self._p, self._x_ref_ext, self._v_ref, self._noise, self._ep, a, self._obs, self._rec, i
         )
-        self._history.append(row[0])
+        self._n_rec = i + 1
         return (
             self._obs.astype(np.float32),
             float(reward),
@@ -234,7 +236,7 @@ class PreslidingAxisEnv(gym.Env):
 
     def trajectory(self) -> np.ndarray:
         """Recorded rows so far (columns ``presliding_env.simulate.REC_*``)."""
-        return np.array(self._history).reshape(-1, N_REC)
+        return self._rec[: self._n_rec].copy()
 
     def render(self):
         if self.render_mode != "rgb_array":
@@ -244,28 +246,44 @@ class PreslidingAxisEnv(gym.Env):
         return render_episode(self.trajectory(), self._ref.dt)
 
     def close(self) -> None:
-        self._history = []
+        self._n_rec = 0
+
+
+def action_value(action: Any) -> float:
+    """The one finite action value, or a ValueError naming the action."""
+    try:
+        if isinstance(action, np.ndarray) and action.size == 1:
+            a = float(action.item())  # fast path: no temporary arrays
+        else:
+            arr = np.asarray(action, dtype=np.float64).reshape(-1)
+            a = float(arr[0]) if arr.size == 1 else math.nan
+    except (TypeError, ValueError):
+        a = math.nan
+    if not math.isfinite(a):
+        raise ValueError(f"action must be one finite value in [-1, 1], got {action!r}")
+    return a
 
 
 def step_info(s: np.ndarray, p: np.ndarray, ep: np.ndarray, x_ref: np.ndarray, k: int) -> dict[str, Any]:
     """The per-step info dict (DESIGN.md §5 keys) from a state after :func:`env_step`."""
-    u = float(ep[EP_U])
+    sv, ev = s.tolist(), ep.tolist()  # one conversion each instead of one per value
+    error = ev[EP_ERROR]
     return {
-        "position_mm": float(s[L.X_MEAS]),
-        "table_position_mm": float(s[L.X_T]),
-        "reference_mm": float(x_ref[int(ep[EP_K])]),
-        "error_mm": float(ep[EP_ERROR]),
-        "torque_nm": u,
-        "base_torque_nm": float(s[L.U_BASE]),
-        "residual_nm": float(ep[EP_PREV_ACTION] * ep[EP_TORQUE_SCALE]),
-        "friction_nm": float(s[L.FRICTION_NM]),
-        "in_band": bool(abs(ep[EP_ERROR]) <= BAND_MM),
+        "position_mm": sv[L.X_MEAS],
+        "table_position_mm": sv[L.X_T],
+        "reference_mm": float(x_ref[int(ev[EP_K])]),
+        "error_mm": error,
+        "torque_nm": ev[EP_U],
+        "base_torque_nm": sv[L.U_BASE],
+        "residual_nm": ev[EP_PREV_ACTION] * ev[EP_TORQUE_SCALE],
+        "friction_nm": sv[L.FRICTION_NM],
+        "in_band": abs(error) <= BAND_MM,
         "reward_terms": {
-            "error": float(ep[EP_R_ERROR]),
-            "action": float(ep[EP_R_ACTION]),
-            "overshoot": float(ep[EP_R_OVERSHOOT]),
-            "rate": float(ep[EP_R_RATE]),
+            "error": ev[EP_R_ERROR],
+            "action": ev[EP_R_ACTION],
+            "overshoot": ev[EP_R_OVERSHOOT],
+            "rate": ev[EP_R_RATE],
         },
-        "clipped_actions": int(ep[EP_CLIPPED]),
-        "is_success": bool(ep[EP_IN_BAND_STEPS] * p[L.TS] >= SUCCESS_HOLD_S and k >= ep[EP_END_STEP]),
+        "clipped_actions": int(ev[EP_CLIPPED]),
+        "is_success": bool(ev[EP_IN_BAND_STEPS] * p[L.TS] >= SUCCESS_HOLD_S and k >= ev[EP_END_STEP]),
     }
