@@ -21,11 +21,15 @@ def main() -> None:
     n = ref.n_steps
     # warm up (compile) before timing
     pe.simulate(pe.settling_move(0.1, hold_s=0.01), "p-pi-fffo")
-    s, p = prepare(ref, "p-pi-fffo")
+    s0, p = prepare(ref, "p-pi-fffo")
     rec = np.empty((n, N_REC))
-    t0 = time.perf_counter()
-    run_episode(s, p, ref.x_ref_mm, np.zeros(n), np.zeros(n), rec)
-    single = n / (time.perf_counter() - t0)
+    runs = []
+    for _ in range(7):  # the paper profile is 14k steps (~15 ms): best and median of 7 runs
+        s = s0.copy()
+        t0 = time.perf_counter()
+        run_episode(s, p, ref.x_ref_mm, np.zeros(n), np.zeros(n), rec)
+        runs.append(n / (time.perf_counter() - t0))
+    single, single_median = max(runs), float(np.median(runs))
 
     nb = 1024
     m = 2000
@@ -58,7 +62,7 @@ def main() -> None:
         env={**__import__("os").environ, "NUMBA_CACHE_DIR": __import__("tempfile").mkdtemp()},
     )
     print(f"default axis: two-mass, 2SEP, P-PI-FFFO, {pe.AxisParams().substeps} sub-steps per 500 µs period")
-    print(f"numba single trajectory : {single:12,.0f} control steps/s")
+    print(f"numba single trajectory : {single:12,.0f} control steps/s  (best of 7; median {single_median:,.0f})")
     print(f"numba batch of {nb} (prange): {batch:10,.0f} control steps/s  ({batch / single:.2f}x single)")
     print(f"plain Python (same code): {python:12,.0f} control steps/s  (numba {single / python:.0f}x faster)")
     print(f"first simulate in a new process, cached: {cached:.2f} s; cold compile: {float(cold.stdout or 'nan'):.2f} s")
