@@ -10,12 +10,15 @@ Two-mass (encoder on the motor side, friction on the table, small bearing fricti
     m_t·ẍ_t = F_nut − F_table − σ_t·ẋ_t
     F_nut   = k·dz(x_m − x_t) + c·(ẋ_m − ẋ_t)·[in contact],   dz = dead zone of width b
 
-Integration: the control period is split into ``substeps`` steps of length h.  Each step is
-linearly implicit Euler in the velocities (friction linearized as a + b·v⁺ by its model,
-nut spring and damper linearized about the step start), then positions advance by h·v⁺ and
-every friction state is updated exactly for its displacement.  The scheme is unconditionally
-stable for stiff presliding, stiff nut contact and regularized Coulomb friction.  A step in
-which the nut is predicted to close or open its backlash gap is split at that instant.
+Integration: the control period is split into ``substeps`` steps of length h, each a
+linearly implicit midpoint step.  One 2×2 linear solve gives the mean velocities
+v̄ = (v + v⁺)/2 with the nut spring and damper taken at the step's midpoint and the friction
+linearized by its model as F ≈ a + b·v̄ half way through the step (``tangent(…, h/2)``);
+both masses then move by h·v̄, v⁺ = 2v̄ − v, and every friction state is updated exactly for
+its displacement.  Second order on the nut and masses (no numerical damping of the nut
+mode), A-stable for stiff presliding, stiff contact and regularized Coulomb friction.  A
+step whose own path δ(τ) = δ + τ·(v̄m − v̄t) crosses a gap edge is split there and the
+remainder is solved with the new contact state.
 
 End stops: the table is stopped inelastically at ``stroke_min_mm``/``stroke_max_mm`` (position
 clamped, velocity into the stop zeroed) and ``state[END_STOP]`` is set.

@@ -157,3 +157,24 @@ def test_encoder_quantization_resolution():
     res = 20.0 / 65536
     counts = tr.x_meas_mm / res
     np.testing.assert_allclose(counts, np.round(counts), atol=1e-6)
+
+
+@pytest.mark.parametrize("substeps", [1, 10])
+@pytest.mark.parametrize(
+    "friction",
+    [
+        pe.TwoSEPParams(k_nm_mm=1e5),
+        pe.LuGreParams(sigma0_nm_mm=1e5, sigma1_nm_s_mm=10.0),
+        pe.DahlParams(sigma_nm_mm=1e5),
+        pe.CoulombParams(v_eps_mm_s=1e-6),
+    ],
+    ids=["2sep", "lugre", "dahl", "coulomb"],
+)
+def test_stiffest_allowed_friction_stays_stable(friction, substeps):
+    """Midpoint is A-stable: the stiffest allowed friction at one sub-step per period still
+    gives a finite, bounded closed loop that ends near the target."""
+    ref = pe.settling_move(0.3, hold_s=0.2)
+    tr = pe.simulate(ref, "p-pi", axis=pe.AxisParams(substeps=substeps), friction=friction)
+    assert np.all(np.isfinite(tr.data))
+    assert np.abs(tr.error_mm).max() <= 0.301
+    assert abs(tr.error_mm[-1]) < 0.02
