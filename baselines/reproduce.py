@@ -138,5 +138,15 @@ def reproduce(out: Path) -> None:
     for r in recs:
         st = "never" if r["settling_time_s"] is None else f"{1e3 * r['settling_time_s']:.1f}"
         lines.append(f"| {r['scenario'].split('/')[-1]} | {r['controller']} | {st} | {1e3 * r['overshoot_mm']:.1f} |")
-    lines += ["", "```", format_table(summarize(recs), "paper suite"), "```", ""]
+    summary = summarize(recs)
+    lines += ["", "```", format_table(summary, "paper suite"), "```", ""]
+    med = {s["controller"]: s["median_settling_time_s"] for s in summary}
+    if med.get("p-pi") and med.get("p-pi-fffo"):
+        ratio = med["p-pi-fffo"] / med["p-pi"]
+        verdict = "reproduced" if ratio <= 1 / 3 else "not reproduced"
+        lines += [
+            f"Median settling time P-PI-FFFO / P-PI = {ratio:.2f} (the seed's signature needs ≤ 0.33): "
+            f"{verdict}. See README \"Known limits\" for why long moves end on the P-PI loop's slow mode.",
+            "",
+        ]
     (out / "report.md").write_text("\n".join(lines))
