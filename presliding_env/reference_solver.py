@@ -182,14 +182,15 @@ def reference_simulate(
             return math.copysign(1.0, vel)
         return math.copysign(1.0, acc) if acc != 0.0 else 0.0
 
-    def make_events(side: float) -> list[Any]:
+    def make_events(side: float, muted: set[str]) -> list[Any]:
         ev: list[Any] = []
         vt_index = 1 if rigid else 3
 
         def rev_table(t: float, yy: np.ndarray) -> float:
             return yy[vt_index] * table.d if table.d != 0 else 1.0
 
-        ev.append(rev_table)
+        if table.model != 1:  # Coulomb has no direction memory: no reversal event needed
+            ev.append(rev_table)
         if use_bearing and not rigid:
 
             def rev_motor(t: float, yy: np.ndarray) -> float:
@@ -213,7 +214,7 @@ def reference_simulate(
         for e in ev:
             e.terminal = True
             e.direction = -1.0
-        return ev
+        return [e for e in ev if e.__name__ not in muted]
 
     for kk in range(x_ref.size):
         s[L.X_M] = y[0]
@@ -223,6 +224,8 @@ def reference_simulate(
         s[L.U_APPLIED] = u
         t, t_end = 0.0, ts
         n_seg = 0
+        muted: set[str] = set()  # events that re-fired at one instant (grazing) this period
+        last_event, repeats = ("", -1.0), 0
         while t < t_end * (1 - 1e-12) and n_seg < 10000:
             n_seg += 1
             dy = rhs(t, y)
@@ -230,9 +233,8 @@ def reference_simulate(
             table.on_segment_start(y[4 : 4 + nz], direction(v_tab, a_tab), v_tab)
             if use_bearing:
                 bearing.on_segment_start(np.array([y[4 + nz]]), direction(y[1], dy[1]))
-            delta = y[0] - y[2]
-            side = 0.0 if rigid or abs(delta) <= half else math.copysign(1.0, delta)
-            events = make_events(side)
+            side = 0.0 if rigid else _contact_side(y[0] - y[2], y[1] - y[3], dy[1] - dy[3], half)
+            events = make_events(side, muted)
             try:
                 sol = solve_ivp(rhs, (t, t_end), y, method=method, rtol=rtol, atol=atol, events=events)
             except ValueError:  # event root bracketing lost on LSODA's interpolant: redo with Radau
@@ -240,10 +242,31 @@ def reference_simulate(
             y = sol.y[:, -1].copy()
             if sol.status == 1:  # stopped at an event: restart just past it with updated memory
                 t_ev = sol.t[-1]
+                name = next(e.__name__ for e, te in zip(events, sol.t_events, strict=True) if len(te))
+                repeats = repeats + 1 if name == last_event[0] and t_ev - last_event[1] < 1e-9 * ts else 0
+                last_event = (name, t_ev)
+                if repeats >= 20:  # a zero crossing that never leaves zero: integrate through it
+                    muted.add(name)
                 t_next = min(t_ev + 1e-12, t_end)
                 y = y + (t_next - t_ev) * rhs(t_ev, y)
                 t = t_next
             else:
                 t = t_end
+        if t < t_end * (1 - 1e-12):
+            raise RuntimeError(f"reference_simulate: more than 10000 events in period {kk}")
         s[L.TIME] += ts
     return out
+
+
+def _contact_side(delta: float, w: float, a_rel: float, half: float) -> float:
+    """Nut contact for the next smooth segment: +1 / −1 pressing on an edge, 0 in the gap.
+
+    On an edge (within 1e-9 of it) the side follows the relative motion, so a grazing
+    contact does not re-trigger its own event at the restart point.
+    """
+    if abs(delta) > half * (1 + 1e-9):
+        return math.copysign(1.0, delta)
+    if abs(delta) < half * (1 - 1e-9):
+        return 0.0
+    outward = math.copysign(1.0, delta) * (w if w != 0.0 else a_rel)
+    return math.copysign(1.0, delta) if outward > 0.0 else 0.0

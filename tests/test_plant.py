@@ -50,27 +50,14 @@ def reversal_profile_1s():
     return pe.Reference(ref.x_ref_mm[:2000], ref.dt)
 
 
-@pytest.mark.parametrize(
-    "friction, n_steps",
-    [
-        ("2sep", 2000),
-        ("gms", 2000),
-        ("lugre", 2000),
-        ("dahl", 2000),
-        # A frictionless or Coulomb table floats in the 20 µm gap while the motor holds, and
-        # the reference stops at every contact chatter: 1 s costs it > 15 min, so these two
-        # run the first 0.21 s (both reversal moves, impacts included).
-        ("none", 420),
-        ("coulomb", 420),
-    ],
-)
-def test_two_mass_default_matches_solve_ivp(friction, n_steps):
+@pytest.mark.parametrize("friction", ["2sep", "gms", "lugre", "dahl", "none", "coulomb"])
+def test_two_mass_default_matches_solve_ivp(friction):
     """Default two-mass axis with 20 µm backlash vs LSODA (rtol 1e-9, events at velocity
     reversals, nut contact changes and GMS stick→slip): measured position within 0.5 µm."""
     pytest.importorskip("scipy")
     from presliding_env.reference_solver import reference_simulate
 
-    ref = reversal_profile_1s() if n_steps == 2000 else reversal_profile(n_steps)
+    ref = reversal_profile_1s()
     sensors = pe.SensorParams(quantize=False)  # a count flip would dominate a 0.5 µm check
     tr = pe.simulate(ref, "p-pi", friction=friction, sensors=sensors)
     s, p = prepare(ref, "p-pi", pe.AxisParams(), friction, sensors)
