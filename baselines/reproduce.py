@@ -146,7 +146,7 @@ def reproduce(out: Path) -> None:
         verdict = "reproduced" if ratio <= 1 / 3 else "not reproduced"
         lines += [
             f"Median settling time P-PI-FFFO / P-PI = {ratio:.2f} (the seed's signature needs ≤ 0.33): "
-            f"{verdict}. See README \"Known limits\" for why long moves end on the P-PI loop's slow mode.",
+            f'{verdict}. See README "Known limits" for why long moves end on the P-PI loop\'s slow mode.',
             "",
         ]
     (out / "report.md").write_text("\n".join(lines))
