@@ -1,4 +1,4 @@
-"""python -m agents {train,evaluate,compare,curves} — learned residual compensators (see --help)."""
+"""python -m agents {train,evaluate,compare,sweep,curves,ship} — learned residual compensators (see --help)."""
 
 from __future__ import annotations
 
