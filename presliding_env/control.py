@@ -32,6 +32,7 @@ from . import layout as L
 from ._jit import kernel
 from ._validate import check_range
 from .friction.twosep import TwoSEPParams, lag_update, presliding_update
+from .sensors import lowpass
 
 
 @kernel
@@ -47,8 +48,7 @@ def fffo_step(s, p, v_in: float) -> float:
     s[L.FN_Z1], s[L.FN_Z1R], s[L.FN_DIR], s[L.FN_F] = z1, z1r, d, f_nom
     accel = (s[L.V_MEAS] - s[L.V_MEAS_PREV]) / ts
     f_raw = s[L.U_APPLIED] - p[L.N_M] * accel - f_nom  # eq. 18
-    tau = p[L.N_F_TAU]
-    f_res = s[L.FO_RESID] + ts / (tau + ts) * (f_raw - s[L.FO_RESID]) if tau > 0.0 else f_raw
+    f_res = lowpass(s[L.FO_RESID], f_raw, ts, p[L.N_F_TAU])
     s[L.FO_RESID] = f_res
     # observer driven by the P-loop output (eqs. 19–21)
     dx_in = v_in * ts

@@ -88,13 +88,22 @@ def _rigid_substep(s, p, u: float, h: float) -> None:
 
 
 @kernel
+def _contact_side(delta: float, half: float) -> float:
+    """+1 / −1 when the nut presses on the upper / lower edge of the gap, 0 inside it."""
+    if delta > half:
+        return 1.0
+    if delta < -half:
+        return -1.0
+    return 0.0
+
+
+@kernel
 def nut_force(delta: float, dv: float, k: float, c: float, half_gap: float) -> float:
     """Force through the nut for relative position delta = x_m − x_t and velocity dv."""
-    if delta > half_gap:
-        return k * (delta - half_gap) + c * dv
-    if delta < -half_gap:
-        return k * (delta + half_gap) + c * dv
-    return 0.0
+    side = _contact_side(delta, half_gap)
+    if side == 0.0:
+        return 0.0
+    return k * (delta - side * half_gap) + c * dv
 
 
 @kernel
@@ -110,11 +119,10 @@ def _two_mass_midpoint(s, p, u: float, h: float, side: float):
     vm, vt = s[L.V_M], s[L.V_T]
     if side != 0.0:
         spring = k * (s[L.X_M] - s[L.X_T] - side * half)
+        f_nut0 = spring + c * (vm - vt)
         g = 0.5 * k * h + c
     else:
-        spring = 0.0
-        g = 0.0
-    f_nut0 = spring + (c * (vm - vt) if g > 0.0 else 0.0)
+        spring = f_nut0 = g = 0.0
     inv_h = 1.0 / h
     two_mm, two_mt = 2.0 * mm * inv_h, 2.0 * mt * inv_h
     vt_pred = vt + (f_nut0 - s[L.FRICTION_NM] - ct * vt) / two_mt
@@ -141,16 +149,6 @@ def _two_mass_apply(s, p, vm_mid: float, vt_mid: float, h: float) -> None:
     s[L.FRICTION_NM] = friction_advance(s, p, dxt, h)
     _bearing_advance(s, p, dxm)
     _end_stops(s, p)
-
-
-@kernel
-def _contact_side(delta: float, half: float) -> float:
-    """+1 / −1 when the nut presses on the upper / lower edge of the gap, 0 inside it."""
-    if delta > half:
-        return 1.0
-    if delta < -half:
-        return -1.0
-    return 0.0
 
 
 @kernel

@@ -21,6 +21,8 @@ from .control import controller_step
 from .friction.gms import MAX_ELEMENTS, P_A0, P_K0
 from .sensors import sensor_read
 
+RESTART_S = 1e-12  # a segment restarts this long after the event that ended it
+
 
 def _s_abs(v: float, fc: float, fs: float, vs: float, delta: float) -> float:
     return fc + (fs - fc) * math.exp(-(abs(v / vs) ** delta))
@@ -189,8 +191,7 @@ def reference_simulate(
         def rev_table(t: float, yy: np.ndarray) -> float:
             return yy[vt_index] * table.d if table.d != 0 else 1.0
 
-        if table.model != 1:  # Coulomb has no direction memory: no reversal event needed
-            ev.append(rev_table)
+        ev.append(rev_table)
         if use_bearing and not rigid:
 
             def rev_motor(t: float, yy: np.ndarray) -> float:
@@ -233,7 +234,7 @@ def reference_simulate(
             table.on_segment_start(y[4 : 4 + nz], direction(v_tab, a_tab), v_tab)
             if use_bearing:
                 bearing.on_segment_start(np.array([y[4 + nz]]), direction(y[1], dy[1]))
-            side = 0.0 if rigid else _contact_side(y[0] - y[2], y[1] - y[3], dy[1] - dy[3], half)
+            side = 0.0 if rigid else _segment_contact_side(y[0] - y[2], y[1] - y[3], dy[1] - dy[3], half)
             events = make_events(side, muted)
             try:
                 sol = solve_ivp(rhs, (t, t_end), y, method=method, rtol=rtol, atol=atol, events=events)
@@ -243,11 +244,11 @@ def reference_simulate(
             if sol.status == 1:  # stopped at an event: restart just past it with updated memory
                 t_ev = sol.t[-1]
                 name = next(e.__name__ for e, te in zip(events, sol.t_events, strict=True) if len(te))
-                repeats = repeats + 1 if name == last_event[0] and t_ev - last_event[1] < 1e-9 * ts else 0
+                repeats = repeats + 1 if name == last_event[0] and t_ev - last_event[1] < 10 * RESTART_S else 0
                 last_event = (name, t_ev)
                 if repeats >= 20:  # a zero crossing that never leaves zero: integrate through it
                     muted.add(name)
-                t_next = min(t_ev + 1e-12, t_end)
+                t_next = min(t_ev + RESTART_S, t_end)
                 y = y + (t_next - t_ev) * rhs(t_ev, y)
                 t = t_next
             else:
@@ -258,7 +259,7 @@ def reference_simulate(
     return out
 
 
-def _contact_side(delta: float, w: float, a_rel: float, half: float) -> float:
+def _segment_contact_side(delta: float, w: float, a_rel: float, half: float) -> float:
     """Nut contact for the next smooth segment: +1 / −1 pressing on an edge, 0 in the gap.
 
     On an edge (within 1e-9 of it) the side follows the relative motion, so a grazing

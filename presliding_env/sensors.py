@@ -17,6 +17,14 @@ def quantize(x: float, resolution: float) -> float:
 
 
 @kernel
+def lowpass(prev: float, x: float, ts: float, tau: float) -> float:
+    """One sample of a first-order low-pass with time constant tau (tau ≤ 0: x unfiltered)."""
+    if tau > 0.0:
+        return prev + ts / (tau + ts) * (x - prev)
+    return x
+
+
+@kernel
 def sensor_read(s, p, noise: float) -> None:
     """Sample the motor encoder; ``noise`` is a standard-normal draw scaled by NOISE_STD."""
     ts = p[L.TS]
@@ -31,9 +39,4 @@ def sensor_read(s, p, noise: float) -> None:
         s[L.V_MEAS_PREV] = s[L.V_MEAS]
     s[L.X_MEAS] = x
     v_raw = (x - s[L.X_MEAS_PREV]) / ts
-    tau = p[L.VEL_TAU]
-    if tau > 0.0:
-        alpha = ts / (tau + ts)
-        s[L.V_MEAS] = s[L.V_MEAS_PREV] + alpha * (v_raw - s[L.V_MEAS_PREV])
-    else:
-        s[L.V_MEAS] = v_raw
+    s[L.V_MEAS] = lowpass(s[L.V_MEAS_PREV], v_raw, ts, p[L.VEL_TAU])
