@@ -37,11 +37,16 @@ def main() -> None:
     params = np.stack([p] * nb)
     x = np.tile(ref.x_ref_mm[:m], (nb, 1))
     z = np.zeros((nb, m))
-    recb = np.empty((nb, m, N_REC))
+    recb = np.zeros((nb, m, N_REC))  # written once before timing: no first-touch page faults
     run_episode_batch(states.copy(), params, x[:, :10].copy(), z[:, :10].copy(), z[:, :10].copy(), recb[:, :10].copy())
-    t0 = time.perf_counter()
-    run_episode_batch(states, params, x, z, z, recb)
-    batch = nb * m / (time.perf_counter() - t0)
+    batch = single_slice = 0.0
+    for _ in range(3):  # the same first m steps for one trajectory and for the batch, best of 3
+        t0 = time.perf_counter()
+        run_episode(s0.copy(), p, x[0], z[0], z[0], rec[:m])
+        single_slice = max(single_slice, m / (time.perf_counter() - t0))
+        t0 = time.perf_counter()
+        run_episode_batch(states.copy(), params, x, z, z, recb)
+        batch = max(batch, nb * m / (time.perf_counter() - t0))
 
     s2, _ = prepare(ref, "p-pi-fffo")
     k_py = 200
@@ -63,7 +68,10 @@ def main() -> None:
     )
     print(f"default axis: two-mass, 2SEP, P-PI-FFFO, {pe.AxisParams().substeps} sub-steps per 500 µs period")
     print(f"numba single trajectory : {single:12,.0f} control steps/s  (best of 7; median {single_median:,.0f})")
-    print(f"numba batch of {nb} (prange): {batch:10,.0f} control steps/s  ({batch / single:.2f}x single)")
+    print(
+        f"numba batch of {nb} (prange): {batch:10,.0f} control steps/s  "
+        f"({batch / single_slice:.2f}x one trajectory over the same {m} steps, best of 3)"
+    )
     print(f"plain Python (same code): {python:12,.0f} control steps/s  (numba {single / python:.0f}x faster)")
     print(f"first simulate in a new process, cached: {cached:.2f} s; cold compile: {float(cold.stdout or 'nan'):.2f} s")
 

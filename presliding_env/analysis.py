@@ -159,3 +159,38 @@ def reduced_pipi(
     order = np.argsort(tt)
     tt, idx = np.unique(tt[order], return_index=True)
     return tt, yy[:, order][:, idx]
+
+
+def linear_tail(
+    m: float,
+    kp: float,
+    ki: float,
+    p: float,
+    speed_mm_s: float,
+    viscous: float = 0.0,
+    band_mm: float = 0.01,
+) -> dict[str, float]:
+    """The P-PI loop's own slow mode after a constant-speed move stops (no friction).
+
+    Rigid axis m·ẍ = u − c·ẋ under P-PI (seed eqs. 3–4) with characteristic polynomial
+    D(s) = m·s³ + (Kp + c)·s² + (Ki + P·Kp)·s + P·Ki. Its real pole p₁ ≈ −Ki/Kp sits next
+    to the PI zero, but not on it: the ramp's stop leaves the mode e(t) ≈ A·exp(p₁·t) in the
+    position error with the residue
+
+        A = V·P·(Kp·p₁ + Ki) / (D′(p₁)·p₁²)  ≈  V·P·Kp·(m·Ki/Kp − c) / (P·Kp − Ki)²
+
+    A > 0: the axis stays short of the target; A < 0: it overshoots. The tail vanishes for
+    c = m·Ki/Kp (the PI zero cancelling the plant's time constant m/c). Returns ``pole``
+    [1/s], ``amplitude_mm`` and ``settling_time_s`` = ln(|A|/band)/|p₁| (0 inside the band).
+    """
+    _check(m, kp, ki, p, 0.0)
+    check_range("linear_tail", "speed_mm_s", speed_mm_s, 0.0, np.inf, unit="mm/s")
+    check_range("linear_tail", "viscous", viscous, 0.0, np.inf, unit="Nm s/mm")
+    check_range("linear_tail", "band_mm", band_mm, 0.0, np.inf, low_open=True, unit="mm")
+    d = np.array([m, kp + viscous, ki + p * kp, p * ki])
+    roots = np.roots(d)
+    real = roots[np.abs(roots.imag) < 1e-9 * np.abs(roots)].real
+    p1 = float(real.max())
+    amplitude = speed_mm_s * p * (kp * p1 + ki) / (np.polyval(np.polyder(d), p1) * p1**2)
+    t = float(np.log(abs(amplitude) / band_mm) / abs(p1)) if abs(amplitude) > band_mm else 0.0
+    return {"pole": p1, "amplitude_mm": float(amplitude), "settling_time_s": t}

@@ -15,7 +15,7 @@ ramp would wind it up and make PI-PI overshoot even without friction.
 
 FFFO (driven by ẋin = v_cmd, the P-loop output)::
 
-    f     = u_prev − m_n·â − F_n(v̂)                        (18) nominal 2SEP copy on the encoder
+    f     = u_prev − m_n·â − c_n·v̂ − F_n(v̂)                 (18) nominal 2SEP copy on the encoder
     F̂⁺    = (S + f) + (F̂ + Δz1 − (S + f))·exp(−B·|Δx_in|/|S|)  (19)–(21), exact for L = B|ẋin|/|S|
 
 with Δx_in = v_cmd·Ts and z1 the 2SEP presliding state driven by Δx_in.
@@ -47,7 +47,7 @@ def fffo_step(s, p, v_in: float) -> float:
     f_nom = lag_update(s[L.FN_F], z1 - z1_old, dx_meas, s[L.V_MEAS], fc, fs, vs, delta, b)
     s[L.FN_Z1], s[L.FN_Z1R], s[L.FN_DIR], s[L.FN_F] = z1, z1r, d, f_nom
     accel = (s[L.V_MEAS] - s[L.V_MEAS_PREV]) / ts
-    f_raw = s[L.U_APPLIED] - p[L.N_M] * accel - f_nom  # eq. 18
+    f_raw = s[L.U_APPLIED] - p[L.N_M] * accel - p[L.N_C] * s[L.V_MEAS] - f_nom  # eq. 18
     f_res = lowpass(s[L.FO_RESID], f_raw, ts, p[L.N_F_TAU])
     s[L.FO_RESID] = f_res
     # observer driven by the P-loop output (eqs. 19–21)
@@ -233,7 +233,11 @@ class PPIFFFO(Controller):
 
     ``nominal`` is the *identified* 2SEP model (default: the plant's 2SEP defaults with Fc,
     Fs and K 20 % low), ``nominal_inertia`` the identified inertia [Nm·s²/mm] (default
-    3.1e-5, the default axis' total). Neither is taken from the plant automatically.
+    3.1e-5, the default axis' total), ``nominal_viscous`` the identified viscous damping
+    [Nm·s/mm] (default 0: the seed's eq. 18, whose F excludes the viscous term, so the
+    observer compensates viscous friction too; set it on strongly damped axes, where
+    cancelling the damping brings back the P-PI slow mode — README "Default axis").
+    None of them is taken from the plant automatically.
     ``residual_filter_s`` [s], in [0, 1], low-passes the residual f of eq. 18 (first order,
     default 1 ms; 0 is the seed's unfiltered observer). Unfiltered, f = u − m̂·â − F_n feeds
     the motor-side acceleration back with the *total* inertia, which on the two-mass axis
@@ -246,6 +250,7 @@ class PPIFFFO(Controller):
     kind: ClassVar[int] = L.CTRL_FFFO
     nominal: TwoSEPParams = field(default_factory=_default_nominal)
     nominal_inertia: float = 3.1e-5
+    nominal_viscous: float = 0.0
     residual_filter_s: float = TAU_DEFAULT
 
     def __post_init__(self) -> None:
@@ -264,11 +269,17 @@ class PPIFFFO(Controller):
             "nominal_inertia",
             check_range("PPIFFFO", "nominal_inertia", self.nominal_inertia, 0, 1, unit="Nm s^2/mm"),
         )
+        object.__setattr__(
+            self,
+            "nominal_viscous",
+            check_range("PPIFFFO", "nominal_viscous", self.nominal_viscous, 0, 1, unit="Nm s/mm"),
+        )
 
     def pack_into(self, params: np.ndarray) -> None:
         super().pack_into(params)
         n = self.nominal
         params[L.N_M] = self.nominal_inertia
+        params[L.N_C] = self.nominal_viscous
         params[L.N_F_TAU] = self.residual_filter_s
         params[L.N_FC], params[L.N_FS], params[L.N_VS] = n.fc_nm, n.fs_nm, n.vs_mm_s
         params[L.N_DELTA], params[L.N_K], params[L.N_B] = n.delta, n.k_nm_mm, n.b_nm_mm

@@ -82,6 +82,7 @@ N_DELTA = 30
 N_K = 31
 N_B = 32
 N_F_TAU = 33  # FFFO residual low-pass time constant [s] (0 = unfiltered)
+N_C = 34  # FFFO nominal viscous damping [Nm s/mm]
 FP0 = 40  # table friction model parameters, N_FRICTION_PARAMS slots; FP0 holds the model id
 N_FRICTION_PARAMS = 40
 N_PARAMS = FP0 + N_FRICTION_PARAMS

@@ -62,3 +62,37 @@ def test_relative_overshoot_grows_as_distance_shrinks():
 def test_bad_analysis_input():
     with pytest.raises(ValueError, match="analysis.m"):
         A.closed_loop_poles(-1.0, 0.01, 0.1, 100.0)
+
+
+@pytest.mark.parametrize("inertia", [3.1e-5, 1.5e-5])
+def test_linear_tail_matches_simulated_long_move(inertia):
+    """The closed-form slow mode predicts the simulated frictionless P-PI settling after a
+    250 mm move at 500 mm/s: amplitude within 3 %, settling time within 2 ms."""
+    import presliding_env as pe
+    from presliding_env.metrics import settling_time
+
+    axis = pe.AxisParams(
+        kind="rigid",
+        motor_inertia=inertia / 2,
+        table_inertia=inertia / 2,
+        table_viscous=0.0,
+        motor_viscous=0.0,
+        bearing_friction_nm=0.0,
+    )
+    ref = pe.settling_move(250.0, start_mm=50.0, hold_s=1.0)
+    tr = pe.simulate(ref, "p-pi", axis=axis, friction="none", sensors=pe.SensorParams(quantize=False))
+    move = ref.moves[ref.measured[0]]
+    e = tr.error_mm[move.end_step : move.hold_end_step]
+    tail = A.linear_tail(inertia, 0.01, 0.1, 100.0, 500.0)
+    t = 0.15  # the fast modes (−156 ± 89j 1/s) have died out
+    assert e[int(round(t / ref.dt))] / np.exp(tail["pole"] * t) == pytest.approx(tail["amplitude_mm"], rel=0.03)
+    simulated = settling_time(e, ref.dt)
+    assert simulated == pytest.approx(tail["settling_time_s"], abs=2e-3)
+
+
+def test_linear_tail_vanishes_when_viscous_matches_pi_zero():
+    m = 3.1e-5
+    assert abs(A.linear_tail(m, 0.01, 0.1, 100.0, 500.0, viscous=m * 0.1 / 0.01)["amplitude_mm"]) < 1e-9
+    assert A.linear_tail(m, 0.01, 0.1, 100.0, 500.0, viscous=1.2 * m * 10)["amplitude_mm"] < 0  # overshoot
+    with pytest.raises(ValueError, match="speed_mm_s"):
+        A.linear_tail(m, 0.01, 0.1, 100.0, -1.0)

@@ -87,3 +87,19 @@ def test_fffo_residual_filter_validated_and_removes_cruise_chatter():
     default = pe.simulate(ref, "p-pi-fffo").data[cruise, 8]
     assert np.abs(raw).max() >= 1.89
     assert np.abs(default).max() < 0.5
+
+
+def test_fffo_nominal_viscous_keeps_the_loop_linear_dynamics():
+    """On an axis whose viscous damping matches the PI zero (c = m·Ki/Kp, the cancellation
+    design on a first-order plant) the frictionless long move settles fast. The seed's
+    eq. 18 (no viscous term, the default) makes the observer cancel that damping and brings
+    the P-PI slow mode back; with nominal_viscous = c the FFFO leaves it alone."""
+    with pytest.raises(ValueError, match="nominal_viscous"):
+        pe.PPIFFFO(nominal_viscous=-1.0)
+    axis = pe.AxisParams(table_viscous=2.6e-4, motor_viscous=5e-5)  # c = 3.1e-4 = 10·m
+    ref = pe.settling_move(250.0, start_mm=50.0, hold_s=1.0)
+    t_ppi = settling_time(pe.simulate(ref, "p-pi", axis=axis, friction="none"), ref)
+    t_fffo = settling_time(pe.simulate(ref, pe.PPIFFFO(nominal_viscous=3.1e-4), axis=axis, friction="none"), ref)
+    t_eq18 = settling_time(pe.simulate(ref, pe.PPIFFFO(), axis=axis, friction="none"), ref)
+    assert t_ppi < 0.06 and 1 / 1.5 <= t_fffo / t_ppi <= 1.5
+    assert t_eq18 > 4 * t_ppi
