@@ -1,4 +1,4 @@
-"""python -m baselines {benchmark,reproduce} — see --help."""
+"""python -m baselines {benchmark,reproduce,calibration} — see --help."""
 
 from __future__ import annotations
 
@@ -53,6 +53,28 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_calibration(args: argparse.Namespace) -> int:
+    from .calibration import format_scan, scan_row
+
+    rows = []
+    for i, ratio in enumerate(args.ratios):
+        progress_printer("calibration")(i, len(args.ratios))
+        rows.append(scan_row(ratio))
+    progress_printer("calibration")(len(args.ratios), len(args.ratios))
+    print(format_scan(rows))
+    return 0
+
+
+def parse_ratios(text: str) -> list[float]:
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--ratios must be comma-separated numbers, got {text!r}") from None
+    if not values or any(not 0 <= v <= 10 for v in values):
+        raise argparse.ArgumentTypeError(f"--ratios must lie in [0, 10], got {text!r}")
+    return values
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m baselines", description=__doc__)
     sub = p.add_subparsers(dest="command", required=True)
@@ -68,6 +90,20 @@ def build_parser() -> argparse.ArgumentParser:
     r = sub.add_parser("reproduce", help="the paper's figures (Figs 2-4, 8) and a markdown report")
     r.add_argument("--out", type=Path, default=Path("reports"), help="output folder (default reports/)")
     r.set_defaults(func=cmd_reproduce)
+    c = sub.add_parser(
+        "calibration",
+        help="long-move scan over the viscous damping c = ratio·m·Ki/Kp (README 'Default axis')",
+        description="For each ratio, sets the axis' viscous damping to ratio·m·Ki/Kp and prints the "
+        "closed-form P-PI tail amplitude A and the settling times of P-PI and P-PI-FFFO "
+        "(nominal_viscous = c) on the 250 mm and -75 mm moves at 500 mm/s.",
+    )
+    c.add_argument(
+        "--ratios",
+        type=parse_ratios,
+        default=[0.08, 0.9, 1.0, 1.1, 1.21],
+        help="comma list (default 0.08,0.9,1,1.1,1.21; 1.21 is the default axis, 0.08 the previous one)",
+    )
+    c.set_defaults(func=cmd_calibration)
     return p
 
 

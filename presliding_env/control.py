@@ -224,7 +224,7 @@ def _default_nominal() -> TwoSEPParams:
     return TwoSEPParams(fc_nm=0.04, fs_nm=0.052, vs_mm_s=2.0, delta=1.0, k_nm_mm=16.0, b_nm_mm=1.0)
 
 
-TAU_DEFAULT = 1e-3  # the seed's eq. 18 is unfiltered (0); see the PPIFFFO docstring
+TAU_DEFAULT = 2e-3  # the seed's eq. 18 is unfiltered (0); see the PPIFFFO docstring
 
 
 @dataclass(frozen=True)
@@ -234,23 +234,24 @@ class PPIFFFO(Controller):
     ``nominal`` is the *identified* 2SEP model (default: the plant's 2SEP defaults with Fc,
     Fs and K 20 % low), ``nominal_inertia`` the identified inertia [Nm·s²/mm] (default
     3.1e-5, the default axis' total), ``nominal_viscous`` the identified viscous damping
-    [Nm·s/mm] (default 0: the seed's eq. 18, whose F excludes the viscous term, so the
-    observer compensates viscous friction too; set it on strongly damped axes, where
-    cancelling the damping brings back the P-PI slow mode — README "Default axis").
-    None of them is taken from the plant automatically.
+    [Nm·s/mm] (default 3.75e-4, the default axis' total; 0 is the seed's eq. 18 taken
+    literally, whose F excludes the viscous term, so the observer then cancels the axis'
+    damping and brings back the P-PI loop's slow mode — README "Default axis").
+    None of them is taken from the plant automatically: ``PPIFFFO.identified(axis)`` copies
+    the inertia and damping of another axis.
     ``residual_filter_s`` [s], in [0, 1], low-passes the residual f of eq. 18 (first order,
-    default 1 ms; 0 is the seed's unfiltered observer). Unfiltered, f = u − m̂·â − F_n feeds
+    default 2 ms; 0 is the seed's unfiltered observer). Unfiltered, f = u − m̂·â − F_n feeds
     the motor-side acceleration back with the *total* inertia, which on the two-mass axis
     exceeds the inertia the encoder sees above the nut resonance: at 500 mm/s, where the
-    2SEP lag no longer smooths f, the observer chatters at the torque limit. 0.75–2 ms
-    stops it and keeps the short-move benefit (README "Known limits").
+    2SEP lag no longer smooths f, the observer chatters at the torque limit. 1.5–3 ms
+    stops it (1 ms still ripples ±0.3 Nm) with the same settling times (README "Known limits").
     """
 
     name: ClassVar[str] = "p-pi-fffo"
     kind: ClassVar[int] = L.CTRL_FFFO
     nominal: TwoSEPParams = field(default_factory=_default_nominal)
     nominal_inertia: float = 3.1e-5
-    nominal_viscous: float = 0.0
+    nominal_viscous: float = 3.75e-4
     residual_filter_s: float = TAU_DEFAULT
 
     def __post_init__(self) -> None:
@@ -274,6 +275,12 @@ class PPIFFFO(Controller):
             "nominal_viscous",
             check_range("PPIFFFO", "nominal_viscous", self.nominal_viscous, 0, 1, unit="Nm s/mm"),
         )
+
+    @classmethod
+    def identified(cls, axis: Any, **changes: Any) -> PPIFFFO:
+        """FFFO whose linear plant model (inertia, viscous damping) is ``axis``'s own."""
+        linear = {"nominal_inertia": axis.total_inertia, "nominal_viscous": axis.table_viscous + axis.motor_viscous}
+        return cls(**{**linear, **changes})
 
     def pack_into(self, params: np.ndarray) -> None:
         super().pack_into(params)

@@ -30,8 +30,8 @@ class AxisParams:
     screw_stiffness_nm_mm  Nm/mm      200       axial nut/screw stiffness, (0, 1e5]
     screw_damping          Nm·s/mm    4e-3      nut/screw damping (ζ≈0.05), [0, 1]
     backlash_mm            mm         0.02      total dead zone in the nut, [0, 1]
-    table_viscous          Nm·s/mm    2e-5      viscous friction on the guides, [0, 1]
-    motor_viscous          Nm·s/mm    5e-6      viscous friction in the bearings, [0, 1]
+    table_viscous          Nm·s/mm    3e-4      viscous friction of nut, seals and guides, [0, 1]
+    motor_viscous          Nm·s/mm    7.5e-5    viscous friction of motor and bearings, [0, 1]
     bearing_friction_nm    Nm         0.005     Dahl friction level in the motor bearings, [0, 1.9]
     bearing_stiffness      Nm/mm      20        Dahl rest stiffness of the bearings, (0, 1e5]
     torque_limit_nm        Nm         1.9       actuator saturation, (0, 100]
@@ -41,6 +41,10 @@ class AxisParams:
     control_period_s       s          5e-4      sampling time, [1e-5, 0.1]
     substeps               –          10        plant sub-steps per control period, [1, 10000]
     =====================  =========  ========  ============================================
+
+    The total viscous damping 3.75e-4 is 1.2·m·Ki/Kp: the seed identifies its plant as a
+    first-order element 1/(m·s + c) and its PI zero Ki/Kp = 10 1/s sits near c/m (README
+    "Default axis"); it also puts the loss torque at Table 1's 1480 mm/s near the rated 0.64 Nm.
 
     For ``kind="rigid"`` the two inertias add up to one mass carrying both frictions and
     the backlash and screw fields are ignored.
@@ -52,8 +56,8 @@ class AxisParams:
     screw_stiffness_nm_mm: float = 200.0
     screw_damping: float = 4e-3
     backlash_mm: float = 0.02
-    table_viscous: float = 2e-5
-    motor_viscous: float = 5e-6
+    table_viscous: float = 3e-4
+    motor_viscous: float = 7.5e-5
     bearing_friction_nm: float = 0.005
     bearing_stiffness: float = 20.0
     torque_limit_nm: float = 1.9

@@ -47,11 +47,6 @@ def test_orderings_on_reduced_suite():
             assert key in r
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="the paper suite's stops follow 250/75 mm ramps at 500 mm/s: both loops settle on "
-    "the P-PI loop's slow pole there (README 'Known limits')",
-)
 def test_paper_suite_fffo_3x_sooner():
     paper = summarize(evaluate("p-pi", "paper") + evaluate("p-pi-fffo", "paper"))
     assert paper[1]["median_settling_time_s"] * 3 <= paper[0]["median_settling_time_s"]

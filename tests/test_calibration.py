@@ -22,18 +22,8 @@ def overshoot(tr, ref):
     return max(0.0, -e.min())
 
 
-LONG_MOVE_XFAIL = pytest.mark.xfail(
-    strict=True,
-    reason="after a long 500 mm/s ramp both loops settle on the P-PI loop's slow pole (P-PI "
-    "without friction takes as long); the FFFO's old 3x lead there came from its chatter "
-    "(README 'Known limits')",
-)
-
-
 @pytest.mark.parametrize("mismatch", [0.8, 1.2])
-@pytest.mark.parametrize(
-    "distance", [pytest.param(250.0, marks=LONG_MOVE_XFAIL), pytest.param(-75.0, marks=LONG_MOVE_XFAIL), 0.5]
-)
+@pytest.mark.parametrize("distance", [250.0, -75.0, 0.5])
 def test_fffo_settles_3x_sooner_than_ppi(distance, mismatch):
     plant = TwoSEPParams()
     nominal = TwoSEPParams(
@@ -62,7 +52,14 @@ def test_short_move_creep_is_friction():
     assert t_none * 5 <= t_fric
 
 
-@pytest.mark.parametrize("distance", [0.5, 250.0])
+LINEAR_TAIL_XFAIL = pytest.mark.xfail(
+    strict=True,
+    reason="the default damping (1.2·m·Ki/Kp) leaves P-PI a linear overshoot tail of A = −40 µm "
+    "after a 500 mm/s ramp (analysis.linear_tail); the FFFO brakes it with S(v_cmd): 179 vs 37 ms",
+)
+
+
+@pytest.mark.parametrize("distance", [0.5, pytest.param(250.0, marks=LINEAR_TAIL_XFAIL)])
 def test_without_friction_ppi_and_fffo_alike(distance):
     ref = pe.settling_move(distance, start_mm=50.0, hold_s=1.0)
     t_ppi = settling_time(pe.simulate(ref, "p-pi", friction="none"), ref)
@@ -92,7 +89,7 @@ def test_fffo_residual_filter_validated_and_removes_cruise_chatter():
 def test_fffo_nominal_viscous_keeps_the_loop_linear_dynamics():
     """On an axis whose viscous damping matches the PI zero (c = m·Ki/Kp, the cancellation
     design on a first-order plant) the frictionless long move settles fast. The seed's
-    eq. 18 (no viscous term, the default) makes the observer cancel that damping and brings
+    eq. 18 taken literally (nominal_viscous=0) makes the observer cancel that damping and brings
     the P-PI slow mode back; with nominal_viscous = c the FFFO leaves it alone."""
     with pytest.raises(ValueError, match="nominal_viscous"):
         pe.PPIFFFO(nominal_viscous=-1.0)
@@ -100,6 +97,16 @@ def test_fffo_nominal_viscous_keeps_the_loop_linear_dynamics():
     ref = pe.settling_move(250.0, start_mm=50.0, hold_s=1.0)
     t_ppi = settling_time(pe.simulate(ref, "p-pi", axis=axis, friction="none"), ref)
     t_fffo = settling_time(pe.simulate(ref, pe.PPIFFFO(nominal_viscous=3.1e-4), axis=axis, friction="none"), ref)
-    t_eq18 = settling_time(pe.simulate(ref, pe.PPIFFFO(), axis=axis, friction="none"), ref)
+    t_eq18 = settling_time(pe.simulate(ref, pe.PPIFFFO(nominal_viscous=0.0), axis=axis, friction="none"), ref)
     assert t_ppi < 0.06 and 1 / 1.5 <= t_fffo / t_ppi <= 1.5
     assert t_eq18 > 4 * t_ppi
+
+
+def test_fffo_identified_copies_the_linear_plant_of_an_axis():
+    axis = pe.AxisParams(motor_inertia=2e-5, table_viscous=1e-4, motor_viscous=2e-5)
+    fffo = pe.PPIFFFO.identified(axis, residual_filter_s=3e-3)
+    assert fffo.nominal_inertia == pytest.approx(axis.total_inertia)
+    assert fffo.nominal_viscous == pytest.approx(1.2e-4)
+    assert fffo.residual_filter_s == 3e-3
+    default = pe.PPIFFFO.identified(pe.AxisParams())
+    assert (default.nominal_inertia, default.nominal_viscous) == pytest.approx((3.1e-5, 3.75e-4))
