@@ -84,7 +84,7 @@ def fig8_profile(out: Path) -> list[dict]:
     axes[0].legend()
     for ax, j in ((axes[1], 0), (axes[2], 1)):
         m = ref.moves[j]
-        sl = slice(m.end_step - 40, m.end_step + 800)
+        sl = slice(m.end_step - 40, min(m.end_step + 1400, m.hold_end_step))  # 0.7 s after the stop
         for c, tr in trs.items():
             ax.plot(1e3 * (t[sl] - t[m.end_step]), tr.error_mm[sl] * 1e3, label=c)
         ax.axhspan(-10, 10, color="g", alpha=0.12, label="±0.01 mm band")
@@ -144,9 +144,14 @@ def reproduce(out: Path) -> None:
     if med.get("p-pi") and med.get("p-pi-fffo"):
         ratio = med["p-pi-fffo"] / med["p-pi"]
         verdict = "reproduced" if ratio <= 1 / 3 else "not reproduced"
+        why = (
+            "P-PI overshoots past the band, reverses into presliding and creeps back; the FFFO does not"
+            if ratio <= 1 / 3
+            else "the stops end on the P-PI loop's linear slow mode, which no friction compensator shortens"
+        )
         lines += [
             f"Median settling time P-PI-FFFO / P-PI = {ratio:.2f} (the seed's signature needs ≤ 0.33): "
-            f'{verdict}. See README "Known limits" for why long moves end on the P-PI loop\'s slow mode.',
+            f'{verdict}: {why} (README "Default axis", `python -m baselines calibration`).',
             "",
         ]
     (out / "report.md").write_text("\n".join(lines))

@@ -25,10 +25,16 @@ def _check(m: float, kp: float, ki: float, p: float, dfdz: float) -> None:
     check_range("analysis", "dfdz", dfdz, 0.0, np.inf)
 
 
-def characteristic_polynomial(m: float, kp: float, ki: float, p: float, dfdz: float = 0.0) -> np.ndarray:
-    """Coefficients [m, Kp, Ki + P·Kp + ∂F/∂z, P·Ki] of seed eq. 8 (times m)."""
+def characteristic_polynomial(
+    m: float, kp: float, ki: float, p: float, dfdz: float = 0.0, viscous: float = 0.0
+) -> np.ndarray:
+    """Coefficients [m, Kp + c, Ki + P·Kp + ∂F/∂z, P·Ki] of seed eq. 8 (times m).
+
+    ``viscous`` c [Nm·s/mm] is the axis' linear damping, which the seed folds into Kp.
+    """
     _check(m, kp, ki, p, dfdz)
-    return np.array([m, kp, ki + p * kp + dfdz, p * ki])
+    check_range("analysis", "viscous", viscous, 0.0, np.inf, unit="Nm s/mm")
+    return np.array([m, kp + viscous, ki + p * kp + dfdz, p * ki])
 
 
 def routh_array(coeffs: np.ndarray) -> np.ndarray:
@@ -61,9 +67,9 @@ def routh_condition(m: float, kp: float, ki: float, p: float) -> bool:
     return (ki + p * kp) * kp > m * p * ki
 
 
-def closed_loop_poles(m: float, kp: float, ki: float, p: float, dfdz: float = 0.0) -> np.ndarray:
+def closed_loop_poles(m: float, kp: float, ki: float, p: float, dfdz: float = 0.0, viscous: float = 0.0) -> np.ndarray:
     """Roots of seed eq. 8, sorted by real part (dominant, i.e. slowest, first)."""
-    r = np.roots(characteristic_polynomial(m, kp, ki, p, dfdz))
+    r = np.roots(characteristic_polynomial(m, kp, ki, p, dfdz, viscous))
     return r[np.argsort(-r.real)]
 
 
@@ -183,11 +189,9 @@ def linear_tail(
     c = m·Ki/Kp (the PI zero cancelling the plant's time constant m/c). Returns ``pole``
     [1/s], ``amplitude_mm`` and ``settling_time_s`` = ln(|A|/band)/|p₁| (0 inside the band).
     """
-    _check(m, kp, ki, p, 0.0)
     check_range("linear_tail", "speed_mm_s", speed_mm_s, 0.0, np.inf, unit="mm/s")
-    check_range("linear_tail", "viscous", viscous, 0.0, np.inf, unit="Nm s/mm")
     check_range("linear_tail", "band_mm", band_mm, 0.0, np.inf, low_open=True, unit="mm")
-    d = np.array([m, kp + viscous, ki + p * kp, p * ki])
+    d = characteristic_polynomial(m, kp, ki, p, viscous=viscous)
     roots = np.roots(d)
     real = roots[np.abs(roots.imag) < 1e-9 * np.abs(roots)].real
     p1 = float(real.max())

@@ -81,3 +81,15 @@ def test_without_friction_all_three_settle_alike():
     medians = [x["median_settling_time_s"] for x in s]
     assert all(x["fraction_settled"] == 1.0 for x in s)
     assert max(medians) <= 1.2 * min(medians)
+
+
+def test_calibration_scan_cli():
+    run = [sys.executable, "-m", "baselines", "calibration"]
+    ok = subprocess.run(run + ["--ratios", "1.0"], capture_output=True, text=True)
+    assert ok.returncode == 0, ok.stderr
+    row = [line for line in ok.stdout.splitlines() if line.startswith("| 1 |")][0].split("|")
+    assert abs(float(row[3])) < 0.1  # A ≈ 0 µm when c = m·Ki/Kp
+    p_pi, fffo = (float(v) for v in row[6].split("/"))  # 250 mm without table friction: fast, alike
+    assert p_pi < 60 and fffo < 60
+    bad = subprocess.run(run + ["--ratios", "x"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "--ratios" in bad.stderr and "Traceback" not in bad.stderr
