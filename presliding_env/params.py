@@ -39,7 +39,7 @@ class AxisParams:
     stroke_max_mm          mm         400       upper end stop, > stroke_min_mm
     max_speed_mm_s         mm/s       1480      velocity reference limit, (0, 1e5]
     control_period_s       s          5e-4      sampling time, [1e-5, 0.1]
-    substeps               –          10        plant sub-steps per control period, [1, 10000]
+    substeps               –          8         plant sub-steps per control period, [1, 10000]
     =====================  =========  ========  ============================================
 
     The total viscous damping 3.75e-4 is 1.2·m·Ki/Kp: the seed identifies its plant as a
@@ -65,7 +65,7 @@ class AxisParams:
     stroke_max_mm: float = 400.0
     max_speed_mm_s: float = 1480.0
     control_period_s: float = 5e-4
-    substeps: int = 10
+    substeps: int = 8
 
     def __post_init__(self) -> None:
         o = "AxisParams"
