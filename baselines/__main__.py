@@ -25,12 +25,26 @@ def progress_printer(label: str):
     return show
 
 
+def positive_mm(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not 0 < value < float("inf"):
+        raise argparse.ArgumentTypeError(f"--max-distance must be a positive number of mm, got {text!r}")
+    return value
+
+
 def cmd_benchmark(args: argparse.Namespace) -> int:
     records = []
     t0 = time.perf_counter()
     for c in args.controllers:
         records += evaluate(c, args.suite, args.seeds, progress=progress_printer(f"{c:>10}"), size=args.size)
-    summary = summarize(records)
+    if args.max_distance is not None:
+        records = [r for r in records if abs(r["distance_mm"]) <= args.max_distance]
+        if not records:
+            raise ValueError(f"--max-distance {args.max_distance} mm leaves no move of suite {args.suite}")
+    summary = summarize(records, by=None if args.by == "controller" else args.by)
     print(
         format_table(
             summary, f"suite={args.suite} seeds={args.seeds[0]}..{args.seeds[-1]} ({time.perf_counter() - t0:.1f} s)"
@@ -83,6 +97,14 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--controllers", type=parse_controllers, default=list(CONTROLLERS), help="comma list")
     b.add_argument("--seeds", type=parse_seeds, default=[0], help="e.g. 0-4 or 0,3 (default 0)")
     b.add_argument("--size", choices=("full", "reduced"), default="full", help="reduced: fewer distances")
+    b.add_argument(
+        "--by",
+        choices=("controller", "approach"),
+        default="controller",
+        help="table rows: per controller (default), or per controller and approach history "
+        "(same / reverse / rest; 'reverse' starts right after a motion reversal, the presliding regime)",
+    )
+    b.add_argument("--max-distance", type=positive_mm, help="score only moves up to this |distance| [mm]")
     b.add_argument("--json", type=Path, help="write records + summary as JSON")
     b.add_argument("--csv", type=Path, help="write records as CSV")
     b.add_argument("--plot", type=Path, help="write settling time vs distance PNG")

@@ -165,22 +165,38 @@ def evaluate(
     return records
 
 
-def summarize(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Per controller: moves, fraction settled, median / p90 settling time (unsettled count
-    as +inf), median overshoot, median IAE."""
+APPROACHES = ("same", "reverse", "rest")
+
+
+def approach_of(record: dict[str, Any]) -> str:
+    """Approach history of a settle/robust move ("same", "reverse", "rest"); "profile" otherwise.
+
+    "reverse" moves start right after a motion reversal: the presliding regime of seed Sect. 2.
+    """
+    parts = str(record["scenario"]).split("/")
+    return parts[2] if len(parts) > 2 and parts[2] in APPROACHES else "profile"
+
+
+def summarize(records: list[dict[str, Any]], by: str | None = None) -> list[dict[str, Any]]:
+    """Per controller (and per approach history with ``by="approach"``): moves, fraction
+    settled, median / p90 settling time (unsettled count as +inf), median overshoot, median IAE."""
+    if by not in (None, "approach"):
+        raise ValueError(f"by={by!r} is unknown; choose None or 'approach'")
     out = []
     for c in dict.fromkeys(r["controller"] for r in records):
-        rs = [r for r in records if r["controller"] == c]
-        ts = np.array([np.inf if r["settling_time_s"] is None else r["settling_time_s"] for r in rs])
-        out.append(
-            {
-                "controller": c,
-                "moves": len(rs),
-                "fraction_settled": float(np.mean(np.isfinite(ts))),
-                "median_settling_time_s": float(np.median(ts)),
-                "p90_settling_time_s": float(np.quantile(ts, 0.9, method="higher")),
-                "median_overshoot_mm": float(np.median([r["overshoot_mm"] for r in rs])),
-                "median_iae_mm_s": float(np.median([r["iae_mm_s"] for r in rs])),
-            }
-        )
+        mine = [r for r in records if r["controller"] == c]
+        groups = dict.fromkeys(approach_of(r) for r in mine) if by else {None: None}
+        for g in groups:
+            rs = [r for r in mine if g is None or approach_of(r) == g]
+            ts = np.array([np.inf if r["settling_time_s"] is None else r["settling_time_s"] for r in rs])
+            row: dict[str, Any] = {"controller": c} if g is None else {"controller": c, "group": g}
+            row.update(
+                moves=len(rs),
+                fraction_settled=float(np.mean(np.isfinite(ts))),
+                median_settling_time_s=float(np.median(ts)),
+                p90_settling_time_s=float(np.quantile(ts, 0.9, method="higher")),
+                median_overshoot_mm=float(np.median([r["overshoot_mm"] for r in rs])),
+                median_iae_mm_s=float(np.median([r["iae_mm_s"] for r in rs])),
+            )
+            out.append(row)
     return out

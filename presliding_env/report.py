@@ -9,17 +9,24 @@ from pathlib import Path
 from typing import Any
 
 
+def _row_label(s: dict[str, Any]) -> str:
+    return f"{s['controller']} / {s['group']}" if "group" in s else str(s["controller"])
+
+
 def format_table(summary: list[dict[str, Any]], title: str = "") -> str:
     """Plain-text table of a benchmark summary (settling times in ms)."""
 
     def ms(x: float) -> str:
         return "never" if not math.isfinite(x) else f"{1e3 * x:.1f}"
 
-    head = f"{'controller':<14}{'moves':>7}{'settled':>9}{'median ms':>11}{'p90 ms':>9}{'overshoot µm':>14}"
+    grouped = any("group" in s for s in summary)
+    width = 24 if grouped else 14
+    label = "controller / approach" if grouped else "controller"
+    head = f"{label:<{width}}{'moves':>7}{'settled':>9}{'median ms':>11}{'p90 ms':>9}{'overshoot µm':>14}"
     lines = ([title] if title else []) + [head, "-" * len(head)]
     for s in summary:
         lines.append(
-            f"{s['controller']:<14}{s['moves']:>7}{100 * s['fraction_settled']:>8.0f}%"
+            f"{_row_label(s):<{width}}{s['moves']:>7}{100 * s['fraction_settled']:>8.0f}%"
             f"{ms(s['median_settling_time_s']):>11}{ms(s['p90_settling_time_s']):>9}"
             f"{1e3 * s['median_overshoot_mm']:>14.1f}"
         )

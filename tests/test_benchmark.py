@@ -28,10 +28,16 @@ def test_orderings_on_reduced_suite():
         rec += evaluate(c, "settle", size="reduced")
     s = {x["controller"]: x for x in summarize(rec)}
     assert s["p-pi-fffo"]["median_settling_time_s"] * 3 <= s["p-pi"]["median_settling_time_s"]
-    # seed Sect. 2.3: the outer integral term is "less useful" — at most a marginal gain over
-    # P-PI (measured: 13 % here), far from the FFFO's
+    # over all moves the outer integral term gains little (measured 14 % on this reduced
+    # suite, 1 % on the full one), far from the FFFO's
     assert s["pi-pi"]["median_settling_time_s"] >= 0.8 * s["p-pi"]["median_settling_time_s"]
     assert s["pi-pi"]["median_settling_time_s"] >= 3 * s["p-pi-fffo"]["median_settling_time_s"]
+    # seed Sect. 2.3, in the presliding regime (short moves right after a motion reversal):
+    # PI-PI no better than P-PI (measured 252.0 vs 253.2 ms), the FFFO ≥ 3× sooner
+    short = [r for r in rec if abs(r["distance_mm"]) <= 1.0]
+    g = {(x["controller"], x["group"]): x["median_settling_time_s"] for x in summarize(short, by="approach")}
+    assert g["pi-pi", "reverse"] >= 0.97 * g["p-pi", "reverse"]
+    assert g["p-pi-fffo", "reverse"] * 3 <= g["p-pi", "reverse"]
     for r in rec:
         for key in (
             "controller",
@@ -57,6 +63,12 @@ def test_cli_help_bad_argument_and_run(tmp_path):
     h = subprocess.run(run + ["benchmark", "--help"], capture_output=True, text=True)
     assert h.returncode == 0 and "--suite" in h.stdout
     bad = subprocess.run(run + ["benchmark", "--controllers", "pid"], capture_output=True, text=True)
+    grouped = subprocess.run(
+        run + ["benchmark", "--size", "reduced", "--by", "approach", "--max-distance", "1"],
+        capture_output=True,
+        text=True,
+    )
+    assert grouped.returncode == 0 and "pi-pi / reverse" in grouped.stdout, grouped.stderr
     assert bad.returncode == 2 and "unknown" in bad.stderr and "Traceback" not in bad.stderr
     ok = subprocess.run(
         run + ["benchmark", "--size", "reduced", "--json", str(tmp_path / "r.json"), "--plot", str(tmp_path / "p.png")],
@@ -65,6 +77,15 @@ def test_cli_help_bad_argument_and_run(tmp_path):
     )
     assert ok.returncode == 0, ok.stderr
     assert "p-pi-fffo" in ok.stdout and (tmp_path / "p.png").stat().st_size > 1000
+
+
+def test_summarize_by_approach_partitions_the_moves():
+    rec = evaluate("p-pi", "settle", size="reduced")
+    groups = summarize(rec, by="approach")
+    assert {x["group"] for x in groups} == {"same", "reverse", "rest"}
+    assert sum(x["moves"] for x in groups) == summarize(rec)[0]["moves"]
+    with pytest.raises(ValueError, match="by="):
+        summarize(rec, by="distance")
 
 
 def test_without_friction_all_three_settle_alike():
