@@ -38,10 +38,8 @@ def test_fffo_settles_3x_sooner_than_ppi(distance, mismatch):
     fffo = pe.simulate(ref, pe.PPIFFFO(nominal=nominal), friction=plant)
     t_ppi, t_fffo = settling_time(ppi, ref), settling_time(fffo, ref)
     assert t_fffo * 3 <= t_ppi
-    if mismatch < 1:  # the default nominal model (−20 %): "slightly more" overshoot
-        assert overshoot(fffo, ref) <= overshoot(ppi, ref) + 0.05
-    else:  # +20 %: over-compensation overshoots up to ~0.3 mm on long moves (README)
-        assert overshoot(fffo, ref) <= overshoot(ppi, ref) + 0.35
+    # "at most slightly more overshoot": within the band's width of P-PI's (measured ≤ +6.7 µm)
+    assert overshoot(fffo, ref) <= overshoot(ppi, ref) + 0.01
 
 
 def test_short_move_creep_is_friction():
