@@ -13,7 +13,8 @@ from dataclasses import dataclass
 
 import presliding_env as pe
 from presliding_env.analysis import linear_tail
-from presliding_env.metrics import overshoot, settling_time
+from presliding_env.benchmark import Scenario, evaluate
+from presliding_env.friction import make_friction
 
 MOVES = ((250.0, 50.0), (-75.0, 300.0))  # (distance, start) in mm
 
@@ -28,12 +29,11 @@ class ScanRow:
 
 
 def _move(distance: float, start: float, controller, axis: pe.AxisParams, friction: str) -> tuple[float, float]:
+    """(settling time ms, overshoot µm) of one move, scored by the benchmark harness."""
     ref = pe.settling_move(distance, start_mm=start, hold_s=2.0)
-    tr = pe.simulate(ref, controller, axis=axis, friction=friction)
-    m = ref.moves[ref.measured[0]]
-    e = tr.error_mm[m.end_step : m.hold_end_step]
-    t = settling_time(e, ref.dt)
-    return (float("inf") if t is None else 1e3 * t), 1e3 * overshoot(e, 1.0 if distance > 0 else -1.0)
+    (r,) = evaluate(controller, [Scenario("calibration", ref, axis, make_friction(friction))])
+    t = r["settling_time_s"]
+    return (float("inf") if t is None else 1e3 * t), 1e3 * r["overshoot_mm"]
 
 
 def scan_row(ratio: float) -> ScanRow:
@@ -41,7 +41,7 @@ def scan_row(ratio: float) -> ScanRow:
     ctrl = pe.PPI()
     m = base.total_inertia
     c = ratio * m * ctrl.ki / ctrl.kp
-    share = base.motor_viscous / (base.motor_viscous + base.table_viscous)  # keep the default split
+    share = base.motor_viscous / base.total_viscous  # keep the default split
     axis = base.replace(table_viscous=(1 - share) * c, motor_viscous=share * c)
     fffo = pe.PPIFFFO(nominal_viscous=c)
     settle, over = {}, {}

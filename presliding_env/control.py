@@ -32,6 +32,7 @@ from . import layout as L
 from ._jit import kernel
 from ._validate import check_range
 from .friction.twosep import TwoSEPParams, lag_update, presliding_update
+from .params import AxisParams
 from .sensors import lowpass
 
 
@@ -250,8 +251,8 @@ class PPIFFFO(Controller):
     name: ClassVar[str] = "p-pi-fffo"
     kind: ClassVar[int] = L.CTRL_FFFO
     nominal: TwoSEPParams = field(default_factory=_default_nominal)
-    nominal_inertia: float = 3.1e-5
-    nominal_viscous: float = 3.75e-4
+    nominal_inertia: float = field(default_factory=lambda: AxisParams().total_inertia)
+    nominal_viscous: float = field(default_factory=lambda: AxisParams().total_viscous)
     residual_filter_s: float = TAU_DEFAULT
 
     def __post_init__(self) -> None:
@@ -277,9 +278,9 @@ class PPIFFFO(Controller):
         )
 
     @classmethod
-    def identified(cls, axis: Any, **changes: Any) -> PPIFFFO:
+    def identified(cls, axis: AxisParams, **changes: Any) -> PPIFFFO:
         """FFFO whose linear plant model (inertia, viscous damping) is ``axis``'s own."""
-        linear = {"nominal_inertia": axis.total_inertia, "nominal_viscous": axis.table_viscous + axis.motor_viscous}
+        linear = {"nominal_inertia": axis.total_inertia, "nominal_viscous": axis.total_viscous}
         return cls(**{**linear, **changes})
 
     def pack_into(self, params: np.ndarray) -> None:

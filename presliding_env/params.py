@@ -103,6 +103,10 @@ class AxisParams:
     def total_inertia(self) -> float:
         return self.motor_inertia + self.table_inertia
 
+    @property
+    def total_viscous(self) -> float:
+        return self.motor_viscous + self.table_viscous
+
     def replace(self, **changes: Any) -> AxisParams:
         return replace(self, **changes)
 
