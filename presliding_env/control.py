@@ -23,6 +23,7 @@ with Δx_in = v_cmd·Ts and z1 the 2SEP presliding state driven by Δx_in.
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, field
 from typing import Any, ClassVar
 
@@ -31,6 +32,7 @@ import numpy as np
 from . import layout as L
 from ._jit import kernel
 from ._validate import check_range
+from .slots import pack_block
 from .friction.twosep import TwoSEPParams, lag_update, presliding_update
 from .params import AxisParams
 from .sensors import lowpass
@@ -40,7 +42,7 @@ from .sensors import lowpass
 def fffo_step(s, p, v_in: float) -> float:
     """One FFFO sample; returns the friction estimate F̂ to add to the PI output."""
     ts = p[L.TS]
-    fc, fs, vs, delta, k, b = p[L.N_FC], p[L.N_FS], p[L.N_VS], p[L.N_DELTA], p[L.N_K], p[L.N_B]
+    fc, fs, vs, delta, k, b = p[L.NOM_FC], p[L.NOM_FS], p[L.NOM_VS], p[L.NOM_DELTA], p[L.NOM_K], p[L.NOM_B]
     # nominal model driven by the measured motion (input to eq. 18)
     dx_meas = s[L.X_MEAS] - s[L.X_MEAS_PREV]
     z1_old = s[L.FN_Z1]
@@ -48,8 +50,8 @@ def fffo_step(s, p, v_in: float) -> float:
     f_nom = lag_update(s[L.FN_F], z1 - z1_old, dx_meas, s[L.V_MEAS], fc, fs, vs, delta, b)
     s[L.FN_Z1], s[L.FN_Z1R], s[L.FN_DIR], s[L.FN_F] = z1, z1r, d, f_nom
     accel = (s[L.V_MEAS] - s[L.V_MEAS_PREV]) / ts
-    f_raw = s[L.U_APPLIED] - p[L.N_M] * accel - p[L.N_C] * s[L.V_MEAS] - f_nom  # eq. 18
-    f_res = lowpass(s[L.FO_RESID], f_raw, ts, p[L.N_F_TAU])
+    f_raw = s[L.U_APPLIED] - p[L.NOM_M] * accel - p[L.NOM_C] * s[L.V_MEAS] - f_nom  # eq. 18
+    f_res = lowpass(s[L.FO_RESID], f_raw, ts, p[L.NOM_F_TAU])
     s[L.FO_RESID] = f_res
     # observer driven by the P-loop output (eqs. 19–21)
     dx_in = v_in * ts
@@ -138,11 +140,13 @@ class Controller:
         object.__setattr__(self, "p", check_range(o, "p", self.p, 0, 1e5, unit="1/s"))
         object.__setattr__(self, "antiwindup", bool(self.antiwindup))
 
+    @property
+    def outer_integral_gain(self) -> float:
+        """Position-loop integral gain packed for the kernel [1/s²]; 0 unless PI-PI."""
+        return 0.0
+
     def pack_into(self, params: np.ndarray) -> None:
-        params[L.CTRL] = self.kind
-        params[L.KP], params[L.KI], params[L.PGAIN] = self.kp, self.ki, self.p
-        params[L.IGAIN] = 0.0
-        params[L.ANTIWINDUP] = 1.0 if self.antiwindup else 0.0
+        pack_block(L.PARAMS, "controller", self, params)
 
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
@@ -153,28 +157,42 @@ class Controller:
 
     # -- use in a hand-written loop -------------------------------------------------
     def bind(self, axis: Any = None, sensors: Any = None) -> BoundController:
-        """A stateful controller for the given axis (sample period, limits)."""
-        from .params import build_params
+        """A stateful controller for the given axis (sample period, torque and speed limits).
 
-        return BoundController(self, build_params(axis, "none", sensors, self))
+        ``sensors`` is accepted for symmetry with :func:`presliding_env.simulate`; the
+        controller reads no sensor parameter (the caller passes the measurements)."""
+        params = np.zeros(L.PARAMS.end("fffo"))
+        pack_block(L.PARAMS, "limits", axis or AxisParams(), params)
+        self.pack_into(params)
+        return BoundController(self, params)
 
 
 class BoundController:
     """A controller with its own state for user-written loops.
 
     ``step(x_ref, x_meas, v_meas, u_residual=0)`` returns the saturated torque [Nm];
-    ``reset()`` clears integrators and observer state.
+    ``reset()`` clears integrators and observer state.  Holds only the controller-side
+    blocks of the layout (sensor, actuator, controller, FFFO).  A non-finite input raises
+    ValueError and leaves the state untouched.
     """
 
     def __init__(self, controller: Controller, params: np.ndarray) -> None:
         self.controller = controller
         self.params = params
-        self.state = np.zeros(L.N_STATE)
+        self.state = np.zeros(L.STATE.end("fffo"))
 
     def reset(self) -> None:
         self.state[:] = 0.0
 
     def step(self, x_ref_mm: float, x_meas_mm: float, v_meas_mm_s: float, u_residual_nm: float = 0.0) -> float:
+        values = {"x_ref_mm": x_ref_mm, "x_meas_mm": x_meas_mm, "v_meas_mm_s": v_meas_mm_s, "u_residual_nm": u_residual_nm}
+        for key, value in values.items():
+            try:
+                finite = math.isfinite(value)
+            except TypeError:
+                finite = False
+            if not finite:
+                raise ValueError(f"BoundController.step: {key}={value!r} must be a finite number")
         s = self.state
         if s[L.SENSOR_READY] == 0.0:
             s[L.X_MEAS] = x_meas_mm
@@ -214,9 +232,9 @@ class PIPI(Controller):
         super().__post_init__()
         object.__setattr__(self, "i", check_range("PIPI", "i", self.i, 0, 1e6, unit="1/s^2"))
 
-    def pack_into(self, params: np.ndarray) -> None:
-        super().pack_into(params)
-        params[L.IGAIN] = self.i
+    @property
+    def outer_integral_gain(self) -> float:
+        return self.i
 
 
 def _default_nominal() -> TwoSEPParams:
@@ -285,12 +303,7 @@ class PPIFFFO(Controller):
 
     def pack_into(self, params: np.ndarray) -> None:
         super().pack_into(params)
-        n = self.nominal
-        params[L.N_M] = self.nominal_inertia
-        params[L.N_C] = self.nominal_viscous
-        params[L.N_F_TAU] = self.residual_filter_s
-        params[L.N_FC], params[L.N_FS], params[L.N_VS] = n.fc_nm, n.fs_nm, n.vs_mm_s
-        params[L.N_DELTA], params[L.N_K], params[L.N_B] = n.delta, n.k_nm_mm, n.b_nm_mm
+        pack_block(L.PARAMS, "fffo", self, params)
 
 
 CONTROLLERS: dict[str, type[Controller]] = {c.name: c for c in (PPI, PIPI, PPIFFFO, NoController)}

@@ -13,6 +13,7 @@ import numpy as np
 from . import layout as L
 from ._validate import check_choice, check_int, check_range
 from .friction import FrictionParams, make_friction
+from .slots import pack_block
 
 AXIS_KINDS = ("two-mass", "rigid")
 
@@ -113,23 +114,14 @@ class AxisParams:
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
 
+    @property
+    def kind_code(self) -> int:
+        """The kernels' axis kind: ``layout.AXIS_TWO_MASS`` or ``layout.AXIS_RIGID``."""
+        return L.AXIS_TWO_MASS if self.kind == "two-mass" else L.AXIS_RIGID
+
     def pack_into(self, p: np.ndarray) -> None:
-        p[L.AXIS_KIND] = L.AXIS_TWO_MASS if self.kind == "two-mass" else L.AXIS_RIGID
-        p[L.M_MOTOR] = self.motor_inertia
-        p[L.M_TABLE] = self.table_inertia
-        p[L.K_SCREW] = self.screw_stiffness_nm_mm
-        p[L.C_SCREW] = self.screw_damping
-        p[L.BACKLASH] = self.backlash_mm
-        p[L.VISC_T] = self.table_viscous
-        p[L.VISC_M] = self.motor_viscous
-        p[L.FB_FC] = self.bearing_friction_nm
-        p[L.FB_SIGMA] = self.bearing_stiffness
-        p[L.U_MAX] = self.torque_limit_nm
-        p[L.X_MIN] = self.stroke_min_mm
-        p[L.X_MAX] = self.stroke_max_mm
-        p[L.V_MAX] = self.max_speed_mm_s
-        p[L.TS] = self.control_period_s
-        p[L.N_SUB] = float(self.substeps)
+        pack_block(L.PARAMS, "limits", self, p)
+        pack_block(L.PARAMS, "axis", self, p)
 
 
 @dataclass(frozen=True)
@@ -178,18 +170,20 @@ class SensorParams:
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
 
+    @property
+    def packed_resolution_mm(self) -> float:
+        """Quantization step the kernels use: the resolution, or 0 without quantization."""
+        return self.resolution_mm if self.quantize else 0.0
+
     def pack_into(self, p: np.ndarray) -> None:
-        p[L.ENC_RES] = self.resolution_mm if self.quantize else 0.0
-        p[L.VEL_TAU] = self.velocity_filter_s
-        p[L.DELAY] = float(self.delay_steps)
-        p[L.NOISE_STD] = self.noise_std_mm
+        pack_block(L.PARAMS, "sensor", self, p)
 
 
 def pack_friction_into(p: np.ndarray, friction: FrictionParams) -> None:
     block = friction.pack()
-    if block.size > L.N_FRICTION_PARAMS:  # pragma: no cover - guarded by the models' own limits
-        raise ValueError(f"friction parameter block too large ({block.size} > {L.N_FRICTION_PARAMS})")
-    p[L.FP0 : L.FP0 + L.N_FRICTION_PARAMS] = 0.0
+    if block.size > L.FRICTION_PARAM_SLOTS:  # pragma: no cover - guarded by the models' own limits
+        raise ValueError(f"friction parameter block too large ({block.size} > {L.FRICTION_PARAM_SLOTS})")
+    p[L.FP0 : L.FP0 + L.FRICTION_PARAM_SLOTS] = 0.0
     p[L.FP0 : L.FP0 + block.size] = block
 
 

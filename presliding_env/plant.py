@@ -181,7 +181,7 @@ def _two_mass_substep(s, p, u: float, h: float) -> None:
 @kernel
 def plant_advance(s, p, u: float) -> None:
     """Advance the plant by one control period with torque u held constant (ZOH)."""
-    n = int(p[L.N_SUB])
+    n = int(p[L.SUBSTEPS])
     h = p[L.TS] / n
     if p[L.AXIS_KIND] == L.AXIS_RIGID:
         for _ in range(n):

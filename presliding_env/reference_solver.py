@@ -18,7 +18,10 @@ import numpy as np
 
 from . import layout as L
 from .control import controller_step
-from .friction.gms import MAX_ELEMENTS, P_A0, P_K0
+from .friction import coulomb, dahl, gms, lugre, twosep
+from .friction.dahl import DahlParams
+from .friction.gms import MAX_ELEMENTS
+from .params import pack_friction_into
 from .sensors import sensor_read
 
 RESTART_S = 1e-12  # a segment restarts this long after the event that ended it
@@ -28,87 +31,97 @@ def _s_abs(v: float, fc: float, fs: float, vs: float, delta: float) -> float:
     return fc + (fs - fc) * math.exp(-(abs(v / vs) ** delta))
 
 
-class _Friction:
-    """Continuous-time friction ODE with direction-dependent memory, for one contact."""
+def _stribeck_of(p: np.ndarray, module: Any, v: float) -> float:
+    """|S(v)| from a model module's packed Stribeck fields."""
+    return _s_abs(v, p[module.P_FC], p[module.P_FS], p[module.P_VS], p[module.P_DELTA])
 
-    def __init__(self, fp: np.ndarray) -> None:
-        self.fp = fp
-        self.model = int(fp[0])
+
+class _Friction:
+    """Continuous-time friction ODE with direction-dependent memory, for one contact.
+
+    Reads the same packed parameters (``params`` array, the models' ``P_*`` slots) as the
+    kernels, but integrates each model's differential form.
+    """
+
+    def __init__(self, p: np.ndarray) -> None:
+        self.p = p
+        self.model = int(p[L.FP0])
         self.d = 0.0  # direction of the current segment
         self.z1r = 0.0
         self.mode = np.zeros(MAX_ELEMENTS)
-        n = {4: 2, 3: 1, 2: 1, 5: int(fp[1]) if self.model == 5 else 0}.get(self.model, 0)
-        self.z = np.zeros(n)
+        self.n_gms = int(p[gms.P_N]) if self.model == gms.MODEL_ID else 0
+        n_states = {twosep.MODEL_ID: 2, lugre.MODEL_ID: 1, dahl.MODEL_ID: 1, gms.MODEL_ID: self.n_gms}
+        self.z = np.zeros(n_states.get(self.model, 0))
 
     def force(self, z: np.ndarray, v: float) -> float:
-        fp, m = self.fp, self.model
-        if m == 4:
+        p, m = self.p, self.model
+        if m == twosep.MODEL_ID:
             return float(z[1])
-        if m == 2:
+        if m == dahl.MODEL_ID:
             return float(z[0])
-        if m == 3:
-            g = _s_abs(v, *fp[1:5])
-            zdot = v - fp[5] * abs(v) * z[0] / g
-            s1 = fp[6] * math.exp(-((v / fp[8]) ** 2)) if fp[8] > 0 else fp[6]
-            return float(fp[5] * z[0] + s1 * zdot + fp[7] * v)
-        if m == 5:
+        if m == lugre.MODEL_ID:
+            g = _stribeck_of(p, lugre, v)
+            zdot = v - p[lugre.P_SIGMA0] * abs(v) * z[0] / g
+            vd = p[lugre.P_VD]
+            s1 = p[lugre.P_SIGMA1] * math.exp(-((v / vd) ** 2)) if vd > 0 else p[lugre.P_SIGMA1]
+            return float(p[lugre.P_SIGMA0] * z[0] + s1 * zdot + p[lugre.P_SIGMA2] * v)
+        if m == gms.MODEL_ID:
             return float(np.sum(z))
-        if m == 1:
-            return float(_s_abs(v, *fp[1:5]) * math.tanh(v / fp[6]) + fp[5] * v)
+        if m == coulomb.MODEL_ID:
+            return float(_stribeck_of(p, coulomb, v) * math.tanh(v / p[coulomb.P_V_EPS]) + p[coulomb.P_VISCOUS] * v)
         return 0.0
 
     def rhs(self, z: np.ndarray, v: float) -> np.ndarray:
-        fp, m, d = self.fp, self.model, self.d
-        if m == 4:
-            fc, k, b = fp[1], fp[5], fp[6]
+        p, m, d = self.p, self.model, self.d
+        if m == twosep.MODEL_ID:
+            fc, k, b = p[twosep.P_FC], p[twosep.P_K], p[twosep.P_B]
             dv = math.copysign(1.0, v) if v != 0 else d
             # the memory z1r belongs to the segment direction; a (numerical) excursion the
             # other way sees the virgin-like stable form
             z1r = self.z1r if dv == d else float(z[0])
             span = max(fc - dv * z1r, 1e-12 * fc)
             dz1 = k * v * (fc - dv * z[0]) / span
-            sa = _s_abs(v, *fp[1:5])
+            sa = _stribeck_of(p, twosep, v)
             s = math.copysign(sa, v) if v != 0 else 0.0
             return np.array([dz1, dz1 + b * abs(v) / sa * (s - z[1])])
-        if m == 2:
-            return np.array([fp[2] * (v - abs(v) * z[0] / fp[1])])
-        if m == 3:
-            g = _s_abs(v, *fp[1:5])
-            return np.array([v - fp[5] * abs(v) * z[0] / g])
-        if m == 5:
-            n = int(fp[1])
-            sa = _s_abs(v, *fp[2:6])
+        if m == dahl.MODEL_ID:
+            return np.array([p[dahl.P_SIGMA] * (v - abs(v) * z[0] / p[dahl.P_FC])])
+        if m == lugre.MODEL_ID:
+            g = _stribeck_of(p, lugre, v)
+            return np.array([v - p[lugre.P_SIGMA0] * abs(v) * z[0] / g])
+        if m == gms.MODEL_ID:
+            sa = _stribeck_of(p, gms, v)
             s = math.copysign(sa, v) if v != 0 else 0.0
-            out = np.empty(n)
-            for i in range(n):
+            out = np.empty(self.n_gms)
+            for i in range(self.n_gms):
                 if self.mode[i] != 0:
-                    out[i] = fp[6] / sa * (fp[P_A0 + i] * s - z[i])
+                    out[i] = p[gms.P_C] / sa * (p[gms.P_A0 + i] * s - z[i])
                 else:
-                    out[i] = fp[P_K0 + i] * v
+                    out[i] = p[gms.P_K0 + i] * v
             return out
         return np.zeros(0)
 
     def switch_functions(self, z: np.ndarray, v: float) -> list[float]:
         """Zero crossings that end a smooth segment (besides velocity reversal)."""
-        if self.model != 5:
+        if self.model != gms.MODEL_ID:
             return []
-        n = int(self.fp[1])
-        sa = _s_abs(v, *self.fp[2:6])
-        return [abs(z[i]) - self.fp[P_A0 + i] * sa if self.mode[i] == 0 else -1.0 for i in range(n)]
+        sa = _stribeck_of(self.p, gms, v)
+        return [
+            abs(z[i]) - self.p[gms.P_A0 + i] * sa if self.mode[i] == 0 else -1.0 for i in range(self.n_gms)
+        ]
 
     def on_segment_start(self, z: np.ndarray, v_sign: float, v: float = 0.0) -> None:
         """Update memory at a segment boundary for motion continuing in direction v_sign."""
         if v_sign != 0 and v_sign != self.d:
-            if self.model == 4:
+            if self.model == twosep.MODEL_ID:
                 self.z1r = float(z[0]) if self.d != 0 else 0.0
-            if self.model == 5:
+            if self.model == gms.MODEL_ID:
                 self.mode[:] = np.where(self.mode == v_sign, self.mode, 0.0)
             self.d = v_sign
-        if self.model == 5:
-            n = int(self.fp[1])
-            sa = _s_abs(v, *self.fp[2:6])
-            for i in range(n):
-                if self.mode[i] == 0 and abs(z[i]) >= self.fp[P_A0 + i] * sa * (1 - 1e-9) and z[i] * v_sign > 0:
+        if self.model == gms.MODEL_ID:
+            sa = _stribeck_of(self.p, gms, v)
+            for i in range(self.n_gms):
+                if self.mode[i] == 0 and abs(z[i]) >= self.p[gms.P_A0 + i] * sa * (1 - 1e-9) and z[i] * v_sign > 0:
                     self.mode[i] = v_sign
 
 
@@ -138,9 +151,11 @@ def reference_simulate(
     k, c, half = p[L.K_SCREW], p[L.C_SCREW], 0.5 * p[L.BACKLASH]
     cm, ct = p[L.VISC_M], p[L.VISC_T]
     fbc, fbs = p[L.FB_FC], p[L.FB_SIGMA]
-    table = _Friction(p[L.FP0 : L.FP0 + L.N_FRICTION_PARAMS].copy())
+    table = _Friction(p.copy())
     nz = table.z.size
-    bearing = _Friction(np.array([2.0, fbc if fbc > 0 else 1.0, fbs]))
+    bearing_p = np.zeros(L.N_PARAMS)
+    pack_friction_into(bearing_p, DahlParams(fc_nm=fbc if fbc > 0 else 1.0, sigma_nm_mm=fbs))
+    bearing = _Friction(bearing_p)
     use_bearing = fbc > 0
     # continuous state y = [x_m, v_m, x_t, v_t, table friction states..., bearing force]
     y = np.concatenate([[s[L.X_M], s[L.V_M], s[L.X_T], s[L.V_T]], table.z, [0.0]])

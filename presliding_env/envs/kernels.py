@@ -18,6 +18,7 @@ from numba import njit, prange
 
 from .. import layout as L
 from .._jit import kernel
+from ..friction.dispatch import friction_presliding
 from ..loop import closed_loop_step
 from ..simulate import record_controller, record_plant
 
@@ -72,7 +73,7 @@ def write_obs(s, p, x_ref, v_ref, ep, out) -> None:
     out[6] = min(t_stop, TIME_SINCE_STOP_SCALE_S) / TIME_SINCE_STOP_SCALE_S
     if ep[EP_PRIVILEGED] != 0.0:
         out[7] = _clip(s[L.FRICTION_NM] / 0.1)
-        out[8] = _clip(s[L.FT0 + 2] / 0.1)
+        out[8] = _clip(friction_presliding(s, p) / 0.1)
         out[9] = _clip((s[L.X_T] - s[L.X_M]) / 0.01)
 
 

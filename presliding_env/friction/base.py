@@ -1,15 +1,28 @@
-"""Common base of the friction parameter dataclasses."""
+"""Common base of the friction parameter dataclasses, and the layout of their slots.
+
+Each model declares, once, the fields it packs for the kernels (``packed``: name and width,
+in order) and the state slots it keeps (``state_fields``).  :func:`param_slots` and
+:func:`state_slots` turn those declarations into the absolute indices the model's kernels,
+the reference solver and the tests use; :meth:`FrictionParams.pack` writes the block from
+the same declaration.
+"""
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields, replace
 from typing import Any, ClassVar
 
 import numpy as np
 
+from ..layout import FP0, FRICTION_PARAM_SLOTS, FRICTION_STATE_SLOTS, FT0
+from ..slots import sub_slots
+
 # Slots of the per-model friction state shared by every model (see layout.FT0).
 ST_FORCE = 0  # friction force after the last update [Nm]
 ST_VEL = 1  # velocity of the last update [mm/s]
+SHARED_STATE_SLOTS = 2
+
+FieldSpec = tuple[tuple[str, int], ...]
 
 
 @dataclass(frozen=True)
@@ -17,24 +30,44 @@ class FrictionParams:
     """Base class: a frozen, self-validating record that packs into a float64 block.
 
     Subclasses set ``name`` (the string users select the model by) and ``model_id``
-    (the integer the kernels dispatch on), validate in ``__post_init__`` and
-    implement :meth:`_values` (the floats stored after the model id).
+    (the integer the kernels dispatch on), validate in ``__post_init__``, and may set
+    ``packed`` (attributes stored after the model id, with their widths; default: every
+    dataclass field, width 1) and ``state_fields`` (their state slots after the shared
+    force and velocity).  An attribute of width > 1 is a sequence, zero-padded.
     """
 
     name: ClassVar[str] = ""
     model_id: ClassVar[int] = -1
+    packed: ClassVar[FieldSpec | None] = None
+    state_fields: ClassVar[FieldSpec] = ()
 
-    def _values(self) -> list[float]:
-        raise NotImplementedError
+    @classmethod
+    def packed_fields(cls) -> FieldSpec:
+        """The packed attributes and widths, in block order (after the model id)."""
+        if cls.packed is not None:
+            return cls.packed
+        return tuple((f.name, 1) for f in fields(cls))  # type: ignore[arg-type]
 
     def pack(self) -> np.ndarray:
-        """Parameter block for the kernels: ``[model_id, *values]`` as float64."""
-        return np.array([float(self.model_id), *self._values()], dtype=np.float64)
+        """Parameter block for the kernels: ``[model_id, *packed values]`` as float64."""
+        out = [float(self.model_id)]
+        for attr, width in self.packed_fields():
+            value = getattr(self, attr)
+            if width == 1:
+                out.append(float(value))
+            else:
+                values = [float(v) for v in value]
+                out += values + [0.0] * (width - len(values))
+        return np.array(out, dtype=np.float64)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-serializable form: ``{"model": name, **fields}``."""
         d = {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(self).items()}
         return {"model": self.name, **d}
+
+    def replace(self, **changes: Any) -> FrictionParams:
+        """Copy with some fields changed (validated again)."""
+        return replace(self, **changes)
 
     def scaled(self, force_scale: float = 1.0, stiffness_scale: float = 1.0) -> FrictionParams:
         """Copy with force levels and presliding stiffness multiplied (domain randomization).
@@ -58,3 +91,18 @@ class FrictionParams:
         s(self, "fs_nm", check_range(o, "fs_nm", self.fs_nm, self.fc_nm, 1.9, unit="Nm (fs_nm >= fc_nm)"))  # type: ignore[attr-defined]
         s(self, "vs_mm_s", check_range(o, "vs_mm_s", self.vs_mm_s, 0.0, 1e4, low_open=True, unit="mm/s"))  # type: ignore[attr-defined]
         s(self, "delta", check_range(o, "delta", self.delta, 0.5, 2.0))  # type: ignore[attr-defined]
+
+
+def param_slots(cls: type[FrictionParams]) -> dict[str, int]:
+    """Absolute params indices of ``cls``'s packed attributes (first index for width > 1)."""
+    spec = cls.packed_fields()
+    if 1 + sum(w for _, w in spec) > FRICTION_PARAM_SLOTS:  # pragma: no cover - a model definition error
+        raise ValueError(f"{cls.__name__} packs more than {FRICTION_PARAM_SLOTS} slots")
+    return sub_slots(FP0 + 1, spec)
+
+
+def state_slots(cls: type[FrictionParams]) -> dict[str, int]:
+    """Absolute state indices of ``cls``'s own state fields (after force and velocity)."""
+    if SHARED_STATE_SLOTS + sum(w for _, w in cls.state_fields) > FRICTION_STATE_SLOTS:  # pragma: no cover
+        raise ValueError(f"{cls.__name__} keeps more than {FRICTION_STATE_SLOTS} state slots")
+    return sub_slots(FT0 + SHARED_STATE_SLOTS, cls.state_fields)

@@ -12,13 +12,13 @@ No presliding: the force is zero at rest, which is what makes it the "no memory"
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import ClassVar
 
 from .._jit import kernel
 from .._validate import check_range
-from ..layout import FP0, FT0
-from .base import ST_FORCE, ST_VEL, FrictionParams
+from ..layout import FT0
+from .base import ST_FORCE, ST_VEL, FrictionParams, param_slots
 from .stribeck import stribeck_abs
 
 
@@ -54,32 +54,28 @@ class CoulombParams(FrictionParams):
         s(self, "viscous_nm_s_mm", check_range(o, "viscous_nm_s_mm", self.viscous_nm_s_mm, 0.0, 1.0))
         s(self, "v_eps_mm_s", check_range(o, "v_eps_mm_s", self.v_eps_mm_s, 0.0, 100.0, low_open=True))
 
-    def _values(self) -> list[float]:
-        return [self.fc_nm, self.fs_nm, self.vs_mm_s, self.delta, self.viscous_nm_s_mm, self.v_eps_mm_s]
-
     def scaled(self, force_scale: float = 1.0, stiffness_scale: float = 1.0) -> CoulombParams:
-        return CoulombParams(
-            self.fc_nm * force_scale,
-            self.fs_nm * force_scale,
-            self.vs_mm_s,
-            self.delta,
-            self.viscous_nm_s_mm,
-            self.v_eps_mm_s,
-        )
+        return replace(self, fc_nm=self.fc_nm * force_scale, fs_nm=self.fs_nm * force_scale)
 
     @property
     def coulomb_nm(self) -> float:
         return self.fc_nm
 
 
+MODEL_ID = CoulombParams.model_id
+_P = param_slots(CoulombParams)
+P_FC, P_FS, P_VS, P_DELTA = _P["fc_nm"], _P["fs_nm"], _P["vs_mm_s"], _P["delta"]
+P_VISCOUS, P_V_EPS = _P["viscous_nm_s_mm"], _P["v_eps_mm_s"]
+
+
 @kernel
 def static_force(p, v: float) -> float:
-    return stribeck_abs(v, p[FP0 + 1], p[FP0 + 2], p[FP0 + 3], p[FP0 + 4]) * math.tanh(v / p[FP0 + 6]) + p[FP0 + 5] * v
+    return stribeck_abs(v, p[P_FC], p[P_FS], p[P_VS], p[P_DELTA]) * math.tanh(v / p[P_V_EPS]) + p[P_VISCOUS] * v
 
 
 @kernel
 def tangent(s, p, v_pred: float, h: float):
-    dv = 1e-6 * (abs(v_pred) + p[FP0 + 6])
+    dv = 1e-6 * (abs(v_pred) + p[P_V_EPS])
     slope = (static_force(p, v_pred + dv) - static_force(p, v_pred - dv)) / (2.0 * dv)
     if slope < 0.0:
         slope = 0.0

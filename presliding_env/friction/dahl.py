@@ -11,13 +11,13 @@ bearing friction on the motor side of the two-mass axis.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import ClassVar
 
 from .._jit import kernel
 from .._validate import check_range
-from ..layout import FP0, FT0
-from .base import ST_FORCE, ST_VEL, FrictionParams
+from ..layout import FT0
+from .base import ST_FORCE, ST_VEL, FrictionParams, param_slots
 from .stribeck import sign
 
 
@@ -45,15 +45,17 @@ class DahlParams(FrictionParams):
             self, "sigma_nm_mm", check_range(o, "sigma_nm_mm", self.sigma_nm_mm, 0.0, 1e5, low_open=True, unit="Nm/mm")
         )
 
-    def _values(self) -> list[float]:
-        return [self.fc_nm, self.sigma_nm_mm]
-
     def scaled(self, force_scale: float = 1.0, stiffness_scale: float = 1.0) -> DahlParams:
-        return DahlParams(self.fc_nm * force_scale, self.sigma_nm_mm * stiffness_scale)
+        return replace(self, fc_nm=self.fc_nm * force_scale, sigma_nm_mm=self.sigma_nm_mm * stiffness_scale)
 
     @property
     def coulomb_nm(self) -> float:
         return self.fc_nm
+
+
+MODEL_ID = DahlParams.model_id
+_P = param_slots(DahlParams)
+P_FC, P_SIGMA = _P["fc_nm"], _P["sigma_nm_mm"]
 
 
 @kernel
@@ -74,11 +76,11 @@ def dahl_slope(f: float, d: float, fc: float, sigma: float) -> float:
 
 @kernel
 def tangent(s, p, v_pred: float, h: float):
-    return s[FT0 + ST_FORCE], h * dahl_slope(s[FT0 + ST_FORCE], sign(v_pred), p[FP0 + 1], p[FP0 + 2])
+    return s[FT0 + ST_FORCE], h * dahl_slope(s[FT0 + ST_FORCE], sign(v_pred), p[P_FC], p[P_SIGMA])
 
 
 @kernel
 def advance(s, p, dx: float, h: float) -> float:
-    f = dahl_update(s[FT0 + ST_FORCE], dx, p[FP0 + 1], p[FP0 + 2])
+    f = dahl_update(s[FT0 + ST_FORCE], dx, p[P_FC], p[P_SIGMA])
     s[FT0 + ST_FORCE], s[FT0 + ST_VEL] = f, dx / h
     return f

@@ -14,15 +14,14 @@ step; the stick-to-slip switch clips the element at its threshold.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import ClassVar
 
-import numpy as np
 
 from .._jit import kernel
 from .._validate import check_range
-from ..layout import FP0, FT0
-from .base import ST_FORCE, ST_VEL, FrictionParams
+from ..layout import FT0
+from .base import ST_FORCE, ST_VEL, FrictionParams, param_slots, state_slots
 from .stribeck import sign, stribeck, stribeck_abs
 
 MAX_ELEMENTS = 16
@@ -49,6 +48,17 @@ class GMSParams(FrictionParams):
 
     name: ClassVar[str] = "gms"
     model_id: ClassVar[int] = 5
+    packed: ClassVar[tuple[tuple[str, int], ...]] = (
+        ("n_elements", 1),
+        ("fc_nm", 1),
+        ("fs_nm", 1),
+        ("vs_mm_s", 1),
+        ("delta", 1),
+        ("c_nm_s", 1),
+        ("stiffness_nm_mm", MAX_ELEMENTS),
+        ("alpha", MAX_ELEMENTS),
+    )
+    state_fields: ClassVar[tuple[tuple[str, int], ...]] = (("element_force", MAX_ELEMENTS), ("element_mode", MAX_ELEMENTS))
     fc_nm: float = 0.05
     fs_nm: float = 0.065
     vs_mm_s: float = 2.0
@@ -81,24 +91,18 @@ class GMSParams(FrictionParams):
         """Element stiffnesses ki = αi·Fs/breakaway_i [Nm/mm]."""
         return tuple(a * self.fs_nm / b for a, b in zip(self.alpha, self.breakaway_mm, strict=True))
 
-    def _values(self) -> list[float]:
-        n = len(self.alpha)
-        k = np.zeros(MAX_ELEMENTS)
-        a = np.zeros(MAX_ELEMENTS)
-        k[:n] = self.stiffness_nm_mm
-        a[:n] = self.alpha
-        return [float(n), self.fc_nm, self.fs_nm, self.vs_mm_s, self.delta, self.c_nm_s, *k, *a]
+    @property
+    def n_elements(self) -> int:
+        return len(self.alpha)
 
     def scaled(self, force_scale: float = 1.0, stiffness_scale: float = 1.0) -> GMSParams:
         # stiffer elements break away sooner at the same force
-        return GMSParams(
-            self.fc_nm * force_scale,
-            self.fs_nm * force_scale,
-            self.vs_mm_s,
-            self.delta,
-            self.c_nm_s * force_scale,
-            self.alpha,
-            tuple(b * force_scale / stiffness_scale for b in self.breakaway_mm),
+        return replace(
+            self,
+            fc_nm=self.fc_nm * force_scale,
+            fs_nm=self.fs_nm * force_scale,
+            c_nm_s=self.c_nm_s * force_scale,
+            breakaway_mm=tuple(b * force_scale / stiffness_scale for b in self.breakaway_mm),
         )
 
     @property
@@ -106,54 +110,54 @@ class GMSParams(FrictionParams):
         return self.fc_nm
 
 
-# params: [id, n, fc, fs, vs, delta, C, k_0..k_15, alpha_0..alpha_15]
-P_K0 = 7
-P_A0 = P_K0 + MAX_ELEMENTS
-# state: [F, v, (unused), F_0..F_15, mode_0..mode_15]; mode 0 = stick, ±1 = slipping that way
-S_F0 = 3
-S_M0 = S_F0 + MAX_ELEMENTS
+MODEL_ID = GMSParams.model_id
+_P = param_slots(GMSParams)
+P_N, P_FC, P_FS, P_VS, P_DELTA, P_C = (_P[k] for k in ("n_elements", "fc_nm", "fs_nm", "vs_mm_s", "delta", "c_nm_s"))
+P_K0, P_A0 = _P["stiffness_nm_mm"], _P["alpha"]  # first of MAX_ELEMENTS slots each
+_S = state_slots(GMSParams)
+S_F0, S_M0 = _S["element_force"], _S["element_mode"]  # mode 0 = stick, ±1 = slipping that way
 
 
 @kernel
 def tangent(s, p, v_pred: float, h: float):
-    n = int(p[FP0 + 1])
+    n = int(p[P_N])
     d = sign(v_pred)
     k_stick = 0.0
     for i in range(n):
-        mode = s[FT0 + S_M0 + i]
+        mode = s[S_M0 + i]
         if mode == 0.0 or mode != d:
-            k_stick += p[FP0 + P_K0 + i]
+            k_stick += p[P_K0 + i]
     return s[FT0 + ST_FORCE], h * k_stick
 
 
 @kernel
 def advance(s, p, dx: float, h: float) -> float:
-    n = int(p[FP0 + 1])
+    n = int(p[P_N])
     v = dx / h
     if dx == 0.0:
         s[FT0 + ST_VEL] = 0.0
         return s[FT0 + ST_FORCE]
     d = 1.0 if dx > 0.0 else -1.0
-    s_v = stribeck(v, p[FP0 + 2], p[FP0 + 3], p[FP0 + 4], p[FP0 + 5])
-    s_abs = stribeck_abs(v, p[FP0 + 2], p[FP0 + 3], p[FP0 + 4], p[FP0 + 5])
-    decay = math.exp(-p[FP0 + 6] * h / s_abs)
+    s_v = stribeck(v, p[P_FC], p[P_FS], p[P_VS], p[P_DELTA])
+    s_abs = stribeck_abs(v, p[P_FC], p[P_FS], p[P_VS], p[P_DELTA])
+    decay = math.exp(-p[P_C] * h / s_abs)
     total = 0.0
     for i in range(n):
-        fi = s[FT0 + S_F0 + i]
-        mode = s[FT0 + S_M0 + i]
-        alpha = p[FP0 + P_A0 + i]
+        fi = s[S_F0 + i]
+        mode = s[S_M0 + i]
+        alpha = p[P_A0 + i]
         if mode == d:  # keeps slipping the same way
             fi = alpha * s_v + (fi - alpha * s_v) * decay
         else:  # sticking, or reversed out of slip
-            fi = fi + p[FP0 + P_K0 + i] * dx
+            fi = fi + p[P_K0 + i] * dx
             limit = alpha * s_abs
             if abs(fi) >= limit and fi * d > 0.0:  # stretched to its threshold in the motion direction
                 fi = d * limit
                 mode = d
             else:
                 mode = 0.0
-        s[FT0 + S_F0 + i] = fi
-        s[FT0 + S_M0 + i] = mode
+        s[S_F0 + i] = fi
+        s[S_M0 + i] = mode
         total += fi
     s[FT0 + ST_FORCE], s[FT0 + ST_VEL] = total, v
     return total

@@ -15,13 +15,13 @@ and ż is taken as (z⁺ − z)/h, so σ1 damps consistently with the step.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import ClassVar
 
 from .._jit import kernel
 from .._validate import check_range
-from ..layout import FP0, FT0
-from .base import ST_FORCE, ST_VEL, FrictionParams
+from ..layout import FT0
+from .base import ST_FORCE, ST_VEL, FrictionParams, param_slots, state_slots
 from .stribeck import sign, stribeck_abs
 
 
@@ -45,6 +45,17 @@ class LuGreParams(FrictionParams):
 
     name: ClassVar[str] = "lugre"
     model_id: ClassVar[int] = 3
+    packed: ClassVar[tuple[tuple[str, int], ...]] = (
+        ("fc_nm", 1),
+        ("fs_nm", 1),
+        ("vs_mm_s", 1),
+        ("delta", 1),
+        ("sigma0_nm_mm", 1),
+        ("sigma1_nm_s_mm", 1),
+        ("sigma2_nm_s_mm", 1),
+        ("packed_vd_mm_s", 1),
+    )
+    state_fields: ClassVar[tuple[tuple[str, int], ...]] = (("z_mm", 1),)
     fc_nm: float = 0.05
     fs_nm: float = 0.065
     vs_mm_s: float = 2.0
@@ -66,29 +77,17 @@ class LuGreParams(FrictionParams):
             raise ValueError(f"{o}.vd_mm_s={self.vd_mm_s!r} is out of range; allowed range (0, inf] mm/s")
         s(self, "vd_mm_s", vd)
 
-    def _values(self) -> list[float]:
-        vd = self.vd_mm_s if math.isfinite(self.vd_mm_s) else 0.0  # 0 encodes "constant σ1"
-        return [
-            self.fc_nm,
-            self.fs_nm,
-            self.vs_mm_s,
-            self.delta,
-            self.sigma0_nm_mm,
-            self.sigma1_nm_s_mm,
-            self.sigma2_nm_s_mm,
-            vd,
-        ]
+    @property
+    def packed_vd_mm_s(self) -> float:
+        """σ1 decay velocity for the kernels: 0 encodes "constant σ1" (vd = inf)."""
+        return self.vd_mm_s if math.isfinite(self.vd_mm_s) else 0.0
 
     def scaled(self, force_scale: float = 1.0, stiffness_scale: float = 1.0) -> LuGreParams:
-        return LuGreParams(
-            self.fc_nm * force_scale,
-            self.fs_nm * force_scale,
-            self.vs_mm_s,
-            self.delta,
-            self.sigma0_nm_mm * stiffness_scale,
-            self.sigma1_nm_s_mm,
-            self.sigma2_nm_s_mm,
-            self.vd_mm_s,
+        return replace(
+            self,
+            fc_nm=self.fc_nm * force_scale,
+            fs_nm=self.fs_nm * force_scale,
+            sigma0_nm_mm=self.sigma0_nm_mm * stiffness_scale,
         )
 
     @property
@@ -96,15 +95,19 @@ class LuGreParams(FrictionParams):
         return self.fc_nm
 
 
-ST_Z = 2
+MODEL_ID = LuGreParams.model_id
+_P = param_slots(LuGreParams)
+P_FC, P_FS, P_VS, P_DELTA = _P["fc_nm"], _P["fs_nm"], _P["vs_mm_s"], _P["delta"]
+P_SIGMA0, P_SIGMA1, P_SIGMA2, P_VD = _P["sigma0_nm_mm"], _P["sigma1_nm_s_mm"], _P["sigma2_nm_s_mm"], _P["packed_vd_mm_s"]
+S_Z = state_slots(LuGreParams)["z_mm"]  # bristle deflection [mm]
 
 
 @kernel
 def _sigma1(p, v: float) -> float:
-    vd = p[FP0 + 8]
+    vd = p[P_VD]
     if vd > 0.0:
-        return p[FP0 + 6] * math.exp(-((v / vd) ** 2))
-    return p[FP0 + 6]
+        return p[P_SIGMA1] * math.exp(-((v / vd) ** 2))
+    return p[P_SIGMA1]
 
 
 @kernel
@@ -116,10 +119,10 @@ def tangent(s, p, v_pred: float, h: float):
     the value at v_pred is kept, so the σ1 term is right also while z relaxes from above
     z_ss (the table accelerating out of the Stribeck region).
     """
-    sigma0 = p[FP0 + 5]
+    sigma0 = p[P_SIGMA0]
     sigma1 = _sigma1(p, v_pred)
-    z = s[FT0 + ST_Z]
-    g = stribeck_abs(v_pred, p[FP0 + 1], p[FP0 + 2], p[FP0 + 3], p[FP0 + 4])
+    z = s[S_Z]
+    g = stribeck_abs(v_pred, p[P_FC], p[P_FS], p[P_VS], p[P_DELTA])
     d = sign(v_pred)
     if d == 0.0:
         slope_z = h  # ∂z⁺/∂v at rest
@@ -130,8 +133,8 @@ def tangent(s, p, v_pred: float, h: float):
         z_new = z_ss + (z - z_ss) * decay
         slope_z = (z_ss - z) * decay * sigma0 * h * d / g
     k_damp = sigma0 + sigma1 / h
-    f_pred = sigma0 * z_new + sigma1 * (z_new - z) / h + p[FP0 + 7] * v_pred
-    b = k_damp * slope_z + p[FP0 + 7]
+    f_pred = sigma0 * z_new + sigma1 * (z_new - z) / h + p[P_SIGMA2] * v_pred
+    b = k_damp * slope_z + p[P_SIGMA2]
     if b < 0.0:
         b = 0.0
     return f_pred - b * v_pred, b
@@ -139,16 +142,16 @@ def tangent(s, p, v_pred: float, h: float):
 
 @kernel
 def advance(s, p, dx: float, h: float) -> float:
-    sigma0 = p[FP0 + 5]
+    sigma0 = p[P_SIGMA0]
     v = dx / h
-    z = s[FT0 + ST_Z]
+    z = s[S_Z]
     if dx != 0.0:
-        g = stribeck_abs(v, p[FP0 + 1], p[FP0 + 2], p[FP0 + 3], p[FP0 + 4])
+        g = stribeck_abs(v, p[P_FC], p[P_FS], p[P_VS], p[P_DELTA])
         z_ss = sign(v) * g / sigma0
         z_new = z_ss + (z - z_ss) * math.exp(-sigma0 * abs(dx) / g)
     else:
         z_new = z
-    f = sigma0 * z_new + _sigma1(p, v) * (z_new - z) / h + p[FP0 + 7] * v
-    s[FT0 + ST_Z] = z_new
+    f = sigma0 * z_new + _sigma1(p, v) * (z_new - z) / h + p[P_SIGMA2] * v
+    s[S_Z] = z_new
     s[FT0 + ST_FORCE], s[FT0 + ST_VEL] = f, v
     return f

@@ -17,8 +17,9 @@ class NoFrictionParams(FrictionParams):
     name: ClassVar[str] = "none"
     model_id: ClassVar[int] = 0
 
-    def _values(self) -> list[float]:
-        return []
+
+
+MODEL_ID = NoFrictionParams.model_id
 
 
 @kernel

@@ -21,13 +21,13 @@ update is stable for any step size::
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import ClassVar
 
 from .._jit import kernel
 from .._validate import check_range
-from ..layout import FP0, FT0
-from .base import ST_FORCE, ST_VEL, FrictionParams
+from ..layout import FT0
+from .base import ST_FORCE, ST_VEL, FrictionParams, param_slots, state_slots
 from .stribeck import sign, stribeck_abs
 
 
@@ -49,6 +49,7 @@ class TwoSEPParams(FrictionParams):
 
     name: ClassVar[str] = "2sep"
     model_id: ClassVar[int] = 4
+    state_fields: ClassVar[tuple[tuple[str, int], ...]] = (("z1", 1), ("z1r", 1), ("direction", 1))
     fc_nm: float = 0.05
     fs_nm: float = 0.065
     vs_mm_s: float = 2.0
@@ -63,17 +64,12 @@ class TwoSEPParams(FrictionParams):
         set_(self, "k_nm_mm", check_range(o, "k_nm_mm", self.k_nm_mm, 0.0, 1e5, low_open=True, unit="Nm/mm"))
         set_(self, "b_nm_mm", check_range(o, "b_nm_mm", self.b_nm_mm, 0.0, 1e5, low_open=True, unit="Nm/mm"))
 
-    def _values(self) -> list[float]:
-        return [self.fc_nm, self.fs_nm, self.vs_mm_s, self.delta, self.k_nm_mm, self.b_nm_mm]
-
     def scaled(self, force_scale: float = 1.0, stiffness_scale: float = 1.0) -> TwoSEPParams:
-        return TwoSEPParams(
-            self.fc_nm * force_scale,
-            self.fs_nm * force_scale,
-            self.vs_mm_s,
-            self.delta,
-            self.k_nm_mm * stiffness_scale,
-            self.b_nm_mm,
+        return replace(
+            self,
+            fc_nm=self.fc_nm * force_scale,
+            fs_nm=self.fs_nm * force_scale,
+            k_nm_mm=self.k_nm_mm * stiffness_scale,
         )
 
     @property
@@ -81,8 +77,11 @@ class TwoSEPParams(FrictionParams):
         return self.fc_nm
 
 
-# state slots after the shared ones
-ST_Z1, ST_Z1R, ST_DIR = 2, 3, 4
+MODEL_ID = TwoSEPParams.model_id
+_P = param_slots(TwoSEPParams)
+P_FC, P_FS, P_VS, P_DELTA, P_K, P_B = (_P[k] for k in ("fc_nm", "fs_nm", "vs_mm_s", "delta", "k_nm_mm", "b_nm_mm"))
+_S = state_slots(TwoSEPParams)
+S_Z1, S_Z1R, S_DIR = _S["z1"], _S["z1r"], _S["direction"]
 
 
 @kernel
@@ -124,18 +123,18 @@ def lag_update(f: float, dz1: float, dx: float, v: float, fc, fs, vs, delta, b) 
 def tangent(s, p, v_pred: float, h: float):
     """Linearization F(v⁺) ≈ a + b·v⁺ for a sub-step of length h."""
     d = sign(v_pred)
-    slope = presliding_slope(s[FT0 + ST_Z1], s[FT0 + ST_Z1R], s[FT0 + ST_DIR], d, p[FP0 + 1], p[FP0 + 5])
+    slope = presliding_slope(s[S_Z1], s[S_Z1R], s[S_DIR], d, p[P_FC], p[P_K])
     return s[FT0 + ST_FORCE], h * slope
 
 
 @kernel
 def advance(s, p, dx: float, h: float) -> float:
     """Advance the state by displacement dx over time h; return the new force."""
-    fc, fs, vs, delta, k, b = p[FP0 + 1], p[FP0 + 2], p[FP0 + 3], p[FP0 + 4], p[FP0 + 5], p[FP0 + 6]
+    fc, fs, vs, delta, k, b = p[P_FC], p[P_FS], p[P_VS], p[P_DELTA], p[P_K], p[P_B]
     v = dx / h
-    z1_old = s[FT0 + ST_Z1]
-    z1, z1r, direction = presliding_update(z1_old, s[FT0 + ST_Z1R], s[FT0 + ST_DIR], dx, fc, k)
+    z1_old = s[S_Z1]
+    z1, z1r, direction = presliding_update(z1_old, s[S_Z1R], s[S_DIR], dx, fc, k)
     f = lag_update(s[FT0 + ST_FORCE], z1 - z1_old, dx, v, fc, fs, vs, delta, b)
-    s[FT0 + ST_Z1], s[FT0 + ST_Z1R], s[FT0 + ST_DIR] = z1, z1r, direction
+    s[S_Z1], s[S_Z1R], s[S_DIR] = z1, z1r, direction
     s[FT0 + ST_FORCE], s[FT0 + ST_VEL] = f, v
     return f
