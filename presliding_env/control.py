@@ -32,10 +32,10 @@ import numpy as np
 from . import layout as L
 from ._jit import kernel
 from ._validate import check_range
-from .slots import pack_block
 from .friction.twosep import TwoSEPParams, lag_update, presliding_update
 from .params import AxisParams
 from .sensors import lowpass
+from .slots import pack_block
 
 
 @kernel
@@ -185,8 +185,8 @@ class BoundController:
         self.state[:] = 0.0
 
     def step(self, x_ref_mm: float, x_meas_mm: float, v_meas_mm_s: float, u_residual_nm: float = 0.0) -> float:
-        values = {"x_ref_mm": x_ref_mm, "x_meas_mm": x_meas_mm, "v_meas_mm_s": v_meas_mm_s, "u_residual_nm": u_residual_nm}
-        for key, value in values.items():
+        values = (("x_ref_mm", x_ref_mm), ("x_meas_mm", x_meas_mm), ("v_meas_mm_s", v_meas_mm_s))
+        for key, value in (*values, ("u_residual_nm", u_residual_nm)):
             try:
                 finite = math.isfinite(value)
             except TypeError:

@@ -106,9 +106,7 @@ class _Friction:
         if self.model != gms.MODEL_ID:
             return []
         sa = _stribeck_of(self.p, gms, v)
-        return [
-            abs(z[i]) - self.p[gms.P_A0 + i] * sa if self.mode[i] == 0 else -1.0 for i in range(self.n_gms)
-        ]
+        return [abs(z[i]) - self.p[gms.P_A0 + i] * sa if self.mode[i] == 0 else -1.0 for i in range(self.n_gms)]
 
     def on_segment_start(self, z: np.ndarray, v_sign: float, v: float = 0.0) -> None:
         """Update memory at a segment boundary for motion continuing in direction v_sign."""

@@ -15,9 +15,8 @@ PROBE = (
 
 
 def _run(root: pathlib.Path) -> float:
-    out = subprocess.run(
-        [sys.executable, "-c", PROBE], cwd=root, capture_output=True, text=True, check=True, env={"PYTHONPATH": str(root)}
-    )
+    env = {"PYTHONPATH": str(root)}
+    out = subprocess.run([sys.executable, "-c", PROBE], cwd=root, capture_output=True, text=True, check=True, env=env)
     return float(out.stdout.strip())
 
 
@@ -30,7 +29,8 @@ def test_edit_in_a_called_module_is_picked_up(tmp_path):
     stribeck = tmp_path / "presliding_env" / "friction" / "stribeck.py"
     text = stribeck.read_text()
     assert "return fc + (fs - fc) * math.exp(-e)" in text
-    stribeck.write_text(text.replace("return fc + (fs - fc) * math.exp(-e)", "return 2.0 * fc + (fs - fc) * math.exp(-e)"))
+    old = "return fc + (fs - fc) * math.exp(-e)"
+    stribeck.write_text(text.replace(old, "return 2.0 * fc + (fs - fc) * math.exp(-e)"))
     second = _run(tmp_path)
     # Coulomb at 1 mm/s: |S|·tanh(v/v_eps); doubling fc adds fc·tanh(20) ≈ 0.05 Nm
     assert abs(second - first - 0.05) < 1e-6

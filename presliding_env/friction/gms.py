@@ -17,7 +17,6 @@ import math
 from dataclasses import dataclass, replace
 from typing import ClassVar
 
-
 from .._jit import kernel
 from .._validate import check_range
 from ..layout import FT0
@@ -58,7 +57,10 @@ class GMSParams(FrictionParams):
         ("stiffness_nm_mm", MAX_ELEMENTS),
         ("alpha", MAX_ELEMENTS),
     )
-    state_fields: ClassVar[tuple[tuple[str, int], ...]] = (("element_force", MAX_ELEMENTS), ("element_mode", MAX_ELEMENTS))
+    state_fields: ClassVar[tuple[tuple[str, int], ...]] = (
+        ("element_force", MAX_ELEMENTS),
+        ("element_mode", MAX_ELEMENTS),
+    )
     fc_nm: float = 0.05
     fs_nm: float = 0.065
     vs_mm_s: float = 2.0

@@ -98,7 +98,8 @@ class LuGreParams(FrictionParams):
 MODEL_ID = LuGreParams.model_id
 _P = param_slots(LuGreParams)
 P_FC, P_FS, P_VS, P_DELTA = _P["fc_nm"], _P["fs_nm"], _P["vs_mm_s"], _P["delta"]
-P_SIGMA0, P_SIGMA1, P_SIGMA2, P_VD = _P["sigma0_nm_mm"], _P["sigma1_nm_s_mm"], _P["sigma2_nm_s_mm"], _P["packed_vd_mm_s"]
+P_SIGMA0, P_SIGMA1, P_SIGMA2 = _P["sigma0_nm_mm"], _P["sigma1_nm_s_mm"], _P["sigma2_nm_s_mm"]
+P_VD = _P["packed_vd_mm_s"]
 S_Z = state_slots(LuGreParams)["z_mm"]  # bristle deflection [mm]
 
 

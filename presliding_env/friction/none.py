@@ -18,7 +18,6 @@ class NoFrictionParams(FrictionParams):
     model_id: ClassVar[int] = 0
 
 
-
 MODEL_ID = NoFrictionParams.model_id
 
 
