@@ -114,7 +114,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.set_defaults(func=cmd_reproduce)
     c = sub.add_parser(
         "calibration",
-        help="long-move scan over the viscous damping c = ratio·m·Ki/Kp (README 'Default axis')",
+        help="long-move scan over the viscous damping c = ratio·m·Ki/Kp (docs/default-axis.md)",
         description="For each ratio, sets the axis' viscous damping to ratio·m·Ki/Kp and prints the "
         "closed-form P-PI tail amplitude A and the settling times of P-PI and P-PI-FFFO "
         "(nominal_viscous = c) on the 250 mm and -75 mm moves at 500 mm/s.",

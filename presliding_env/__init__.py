@@ -15,8 +15,9 @@ from .friction import (
     TwoSEPParams,
     make_friction,
 )
+from .moves import MoveDistribution
 from .params import AxisParams, SensorParams
-from .references import Reference, paper_profile, random_moves, settling_move
+from .references import Reference, paper_profile, settling_move
 from .simulate import Trajectory, simulate, simulate_batch
 
 __version__ = "0.1.0"
@@ -33,6 +34,7 @@ __all__ = [
     "FrictionParams",
     "GMSParams",
     "LuGreParams",
+    "MoveDistribution",
     "NoController",
     "NoFrictionParams",
     "Reference",
@@ -42,7 +44,6 @@ __all__ = [
     "make_controller",
     "make_friction",
     "paper_profile",
-    "random_moves",
     "settling_move",
     "simulate",
     "simulate_batch",

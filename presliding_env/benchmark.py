@@ -1,7 +1,8 @@
 """Benchmark suites and ``evaluate`` — one harness for reference controllers and agents.
 
 A suite is a named, versioned, seeded list of :class:`Scenario`; ``evaluate`` runs each
-scenario for each seed and returns records (DESIGN.md §6) plus a summary per controller.
+scenario for each seed and returns one record per scored move (controller, scenario, seed,
+distance, approach, settling time, overshoot, IAE, …); ``summarize`` groups them.
 Reference controllers run as one numba batch (prange); anything with SB3's
 ``predict(obs, state, episode_start, deterministic)`` runs through the native vector env
 (one sub-env per scenario, one batched ``predict`` per control step) with the same axis,
@@ -19,8 +20,9 @@ import numpy as np
 from .control import Controller, make_controller
 from .friction import FrictionParams, make_friction
 from .metrics import move_metrics
+from .moves import MoveDistribution
 from .params import AxisParams, SensorParams
-from .references import Reference, paper_profile, settling_move
+from .references import Reference, paper_profile
 from .simulate import Trajectory, simulate_batch
 
 SUITE_VERSION = "1"
@@ -36,18 +38,16 @@ class Scenario:
     friction: FrictionParams = field(default_factory=lambda: make_friction("2sep"))
     sensors: SensorParams = field(default_factory=SensorParams)
     tags: tuple[str, ...] = ()
+    approach: str = "profile"  # "same", "reverse", "rest" (presliding_env.moves) or "profile"
 
 
-def _settle_moves(rng: np.random.Generator, n_distances: int) -> list[tuple[str, Reference]]:
-    distances = np.geomspace(0.01, 200.0, n_distances)
+SETTLE_MOVES = MoveDistribution(margin_mm=60.0, dwell_s=0.1, hold_s=0.6)  # the settle grid's placement
+
+
+def _settle_moves(rng: np.random.Generator, n_distances: int) -> list[tuple[str, str, Reference]]:
     out = []
-    for d in distances:
-        for sign in (1.0, -1.0):
-            for approach in ("same", "reverse", "rest"):
-                start = float(rng.uniform(60.0 + max(0, -sign * d), 340.0 - max(0, sign * d)))
-                a = {"same": sign * 1.0, "reverse": -sign * 1.0, "rest": 0.0}[approach]
-                ref = settling_move(sign * d, start, hold_s=0.6, settle_before_s=0.1 if a else 0.0, approach_mm=a)
-                out.append((f"settle/{sign * d:+.4g}mm/{approach}", ref))
+    for m in SETTLE_MOVES.grid(rng, np.geomspace(0.01, 200.0, n_distances)):
+        out.append((f"settle/{m.distance_mm:+.4g}mm/{m.approach}", m.approach, m.reference))
     return out
 
 
@@ -66,11 +66,11 @@ def make_suite(name: str, seed: int = 0, size: str = "full") -> list[Scenario]:
         ref = paper_profile()
         return [Scenario("paper/fig8", ref)]
     if name == "settle":
-        return [Scenario(nm, ref, tags=("settle",)) for nm, ref in _settle_moves(rng, n)]
+        return [Scenario(nm, ref, tags=("settle",), approach=ap) for nm, ap, ref in _settle_moves(rng, n)]
     if name == "robust":
         base = _settle_moves(rng, max(4, n // 3))
         out = []
-        for nm, ref in base:
+        for nm, ap, ref in base:
             f_scale = float(rng.choice([0.7, 1.3]))
             m_scale = float(rng.choice([0.8, 1.2]))
             backlash = float(rng.uniform(0.0, 0.04))
@@ -79,7 +79,7 @@ def make_suite(name: str, seed: int = 0, size: str = "full") -> list[Scenario]:
             ax = AxisParams(motor_inertia=1.5e-5 * m_scale, table_inertia=1.6e-5 * m_scale, backlash_mm=backlash)
             se = SensorParams(noise_std_mm=float(rng.uniform(0.0, 3e-4)))
             tag = f"{model}/F×{f_scale}/m×{m_scale}/b={backlash * 1e3:.0f}µm"
-            out.append(Scenario(f"robust/{nm.split('/', 1)[1]}/{tag}", ref, ax, fr, se, ("robust", model)))
+            out.append(Scenario(f"robust/{nm.split('/', 1)[1]}/{tag}", ref, ax, fr, se, ("robust", model), ap))
         return out
     raise ValueError(f"suite={name!r} is unknown; choose one of 'paper', 'settle', 'robust'")
 
@@ -102,6 +102,7 @@ def _records_from_trajectory(
                 "scenario": scenario.name if len(ref.measured) == 1 else f"{scenario.name}/move{j}@{m.target_mm:g}mm",
                 "seed": seed,
                 "distance_mm": m.distance_mm,
+                "approach": scenario.approach,
                 "end_stop_hit": tr.end_stop_hit,
                 **met.to_dict(),
             }
@@ -124,7 +125,7 @@ def evaluate(
     progress: Callable[[int, int], None] | None = None,
     size: str = "full",
 ) -> list[dict[str, Any]]:
-    """Run a suite; returns one record per scored move and seed (DESIGN.md §6).
+    """Run a suite; returns one record per scored move and seed (keys: ``docs/benchmark.md``).
 
     ``policy_or_controller``: a controller name/instance (runs in one numba batch, with
     ``n_workers`` numba threads if given) or an object with ``predict()`` (runs through the
@@ -165,16 +166,12 @@ def evaluate(
     return records
 
 
-APPROACHES = ("same", "reverse", "rest")
-
-
 def approach_of(record: dict[str, Any]) -> str:
-    """Approach history of a settle/robust move ("same", "reverse", "rest"); "profile" otherwise.
+    """Approach history of a scored move ("same", "reverse", "rest"; "profile" for profiles).
 
     "reverse" moves start right after a motion reversal: the presliding regime of seed Sect. 2.
     """
-    parts = str(record["scenario"]).split("/")
-    return parts[2] if len(parts) > 2 and parts[2] in APPROACHES else "profile"
+    return str(record.get("approach", "profile"))
 
 
 def summarize(records: list[dict[str, Any]], by: str | None = None) -> list[dict[str, Any]]:

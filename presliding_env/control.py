@@ -239,7 +239,7 @@ class PIPI(Controller):
 
 def _default_nominal() -> TwoSEPParams:
     # The identified model: plant defaults with Coulomb level and stiffness 20 % low,
-    # the mismatch a one-off identification typically leaves (README "Default axis").
+    # the mismatch a one-off identification typically leaves (docs/default-axis.md).
     return TwoSEPParams(fc_nm=0.04, fs_nm=0.052, vs_mm_s=2.0, delta=1.0, k_nm_mm=16.0, b_nm_mm=1.0)
 
 
@@ -255,7 +255,7 @@ class PPIFFFO(Controller):
     3.1e-5, the default axis' total), ``nominal_viscous`` the identified viscous damping
     [Nm·s/mm] (default 3.75e-4, the default axis' total; 0 is the seed's eq. 18 taken
     literally, whose F excludes the viscous term, so the observer then cancels the axis'
-    damping and brings back the P-PI loop's slow mode — README "Default axis").
+    damping and brings back the P-PI loop's slow mode — docs/default-axis.md).
     None of them is taken from the plant automatically: ``PPIFFFO.identified(axis)`` copies
     the inertia and damping of another axis.
     ``residual_filter_s`` [s], in [0, 1], low-passes the residual f of eq. 18 (first order,
@@ -263,7 +263,7 @@ class PPIFFFO(Controller):
     the motor-side acceleration back with the *total* inertia, which on the two-mass axis
     exceeds the inertia the encoder sees above the nut resonance: at 500 mm/s, where the
     2SEP lag no longer smooths f, the observer chatters at the torque limit. 1.5–3 ms
-    stops it (1 ms still ripples ±0.3 Nm) with the same settling times (README "Known limits").
+    stops it (1 ms still ripples ±0.3 Nm) with the same settling times (docs/known-limits.md).
     """
 
     name: ClassVar[str] = "p-pi-fffo"

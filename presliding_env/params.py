@@ -1,6 +1,6 @@
 """Axis and sensor parameters: frozen, self-validating dataclasses packed for the kernels.
 
-Defaults model the seed's axis (Table 1) — see README "Default axis" for the derivation.
+Defaults model the seed's axis (Table 1) — see docs/default-axis.md for the derivation.
 """
 
 from __future__ import annotations
@@ -44,8 +44,8 @@ class AxisParams:
     =====================  =========  ========  ============================================
 
     The total viscous damping 3.75e-4 is 1.2·m·Ki/Kp: the seed identifies its plant as a
-    first-order element 1/(m·s + c) and its PI zero Ki/Kp = 10 1/s sits near c/m (README
-    "Default axis"); it also puts the loss torque at Table 1's 1480 mm/s near the rated 0.64 Nm.
+    first-order element 1/(m·s + c) and its PI zero Ki/Kp = 10 1/s sits near c/m
+    (``docs/default-axis.md``); it also puts the loss torque at Table 1's 1480 mm/s near the rated 0.64 Nm.
 
     For ``kind="rigid"`` the two inertias add up to one mass carrying both frictions and
     the backlash and screw fields are ignored.

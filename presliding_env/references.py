@@ -25,7 +25,7 @@ class Move:
     start_mm: float
     target_mm: float
     start_step: int  # first step of the ramp
-    end_step: int  # first step at which the reference holds the target
+    end_step: int  # first step with zero reference velocity (the ramp reached the target one step before)
     hold_end_step: int  # end of the hold window (exclusive)
 
     @property
@@ -151,30 +151,3 @@ def paper_profile(
     for target in PAPER_TARGETS_MM:
         b.move_to(target, speed_mm_s).hold(dwell_s)
     return b.build()
-
-
-def random_moves(
-    rng: np.random.Generator,
-    n: int,
-    min_mm: float = 0.005,
-    max_mm: float = 200.0,
-    stroke_mm: tuple[float, float] = (0.0, 400.0),
-    hold_s: float = 0.6,
-) -> list[Reference]:
-    """``n`` scored settling moves with log-uniform distances in [min_mm, max_mm], random sign
-    and a random approach history (a prior move of random length and direction)."""
-    lo, hi = stroke_mm
-    out = []
-    for _ in range(n):
-        dist = float(np.exp(rng.uniform(np.log(min_mm), np.log(max_mm)))) * (1 if rng.random() < 0.5 else -1)
-        approach = float(np.exp(rng.uniform(np.log(0.005), np.log(20.0)))) * (1 if rng.random() < 0.5 else -1)
-        margin = 25.0
-        low = lo + margin + max(0.0, -dist) + max(0.0, approach)
-        high = hi - margin - max(0.0, dist) - max(0.0, -approach)
-        start = float(rng.uniform(low, high)) if high > low else 0.5 * (lo + hi)
-        out.append(
-            settling_move(
-                dist, start, hold_s=hold_s, settle_before_s=float(rng.uniform(0.02, 0.2)), approach_mm=approach
-            )
-        )
-    return out

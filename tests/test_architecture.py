@@ -1,4 +1,4 @@
-"""Dependency rule (DESIGN.md §2): the core imports neither agents, baselines, torch nor SB3.
+"""Dependency rule: the core imports neither agents, baselines, torch nor SB3.
 
 The one exception is the opt-in adapter ``presliding_env.sb3`` (SB3's VecEnv base class),
 which ``import presliding_env`` never loads.

@@ -8,6 +8,7 @@ import pytest
 
 import presliding_env  # noqa: F401  (registers the ids)
 from presliding_env.benchmark import evaluate, make_suite
+from presliding_env.envs.episode import REWARD_KEYS
 
 IDS = ["PreslidingAxis-v0", "PreslidingAxisFFFO-v0", "PreslidingAxisTorque-v0", "PreslidingAxisProfile-v0"]
 
@@ -139,13 +140,13 @@ def test_policy_path_equals_numba_path_for_zero_residual():
 def test_episode_ends_with_the_reference_hold_window():
     env = gym.make("PreslidingAxis-v0", hold_s=0.15)
     env.reset(seed=0, options={"distance_mm": 1.0, "approach_mm": 0.0})
-    n = env.unwrapped._ref.n_steps
+    n = env.unwrapped.episode.reference.n_steps
     for k in range(n):
         obs, _, term, trunc, info = env.step(np.zeros(1, np.float32))
         assert not term
         assert trunc == (k == n - 1)
     assert obs[6] == 1.0  # time since stop saturates at 0.1 s
-    assert info["reference_mm"] == env.unwrapped._ref.x_ref_mm[-1]
+    assert info["reference_mm"] == env.unwrapped.episode.reference.x_ref_mm[-1]
 
 
 def test_overshoot_penalty_and_reward_terms_add_up():
@@ -154,8 +155,32 @@ def test_overshoot_penalty_and_reward_terms_add_up():
     seen = []
     for _ in range(150):  # full positive residual drives the axis past its 0.05 mm target
         _, r, term, trunc, info = env.step(np.ones(1, np.float32))
-        assert r == pytest.approx(sum(info["reward_terms"].values()))
-        seen.append(info["reward_terms"]["overshoot"])
+        assert r == pytest.approx(sum(info[k] for k in REWARD_KEYS))
+        seen.append(info["reward_overshoot"])
         if term or trunc:
             break
     assert min(seen) == -1.0 and max(seen) == 0.0
+
+
+def test_observation_spec_is_the_one_source():
+    import pathlib
+
+    from presliding_env.envs import observation as O
+    from presliding_env.envs.axis_env import OBS_NAMES, PRIVILEGED_NAMES, PreslidingAxisEnv
+
+    assert OBS_NAMES == tuple(e.name for e in O.OBSERVATION if not e.privileged)
+    assert PRIVILEGED_NAMES == tuple(e.name for e in O.OBSERVATION if e.privileged)
+    table = O.observation_table()
+    doc = "\n".join(line.strip() for line in (PreslidingAxisEnv.__doc__ or "").splitlines())
+    assert table in doc
+    readme = (pathlib.Path(__file__).resolve().parents[1] / "README.md").read_text()
+    assert table in readme, "README's observation table differs from presliding_env.envs.observation"
+    # each scale is the one the kernel divides by
+    env = gym.make("PreslidingAxis-v0", privileged=True)
+    env.reset(seed=0, options={"distance_mm": 0.004, "approach_mm": 0.0, "start_mm": 200.0})
+    obs, *_ = env.step(np.zeros(1, np.float32))
+    e = env.unwrapped.episode
+    k = e.step_index
+    x_hat = e.state[presliding_env.layout.X_MEAS]
+    assert obs[0] == np.float32((e.x_ref[k] - x_hat) / O.SCALE["error_scaled"])
+    assert obs[7] == np.float32(e.state[presliding_env.layout.FRICTION_NM] / O.SCALE["friction_scaled"])

@@ -1,4 +1,4 @@
-"""Property tests of every friction model (DESIGN.md §4)."""
+"""Property tests of every friction model: passivity, bounds, memory, reversal stiffness."""
 
 import math
 

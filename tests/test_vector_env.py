@@ -129,3 +129,40 @@ def test_parallel_and_serial_kernels_agree():
         r = [e.step(a) for e in envs]
         for x, y in zip(r[0][:4], r[1][:4], strict=True):
             np.testing.assert_array_equal(x, y)
+
+
+def test_single_and_vector_info_share_one_schema_and_values():
+    from presliding_env.envs.episode import INFO_KEYS
+
+    single = gym.make("PreslidingAxis-v0", max_episode_steps=300)
+    vec = PreslidingAxisVectorEnv(num_envs=2, max_episode_steps=300)
+    single.reset(seed=4)
+    vec.reset(seed=4)
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        a = rng.uniform(-1.5, 1.5, (2, 1)).astype(np.float32)  # some clipped
+        _, _, _, _, i1 = single.step(a[0].astype(np.float32))
+        _, _, _, _, iv = vec.step(a)
+        assert set(i1) == set(INFO_KEYS)
+        assert {k for k in iv if not k.startswith("_")} == set(INFO_KEYS)
+        for key in INFO_KEYS:
+            assert iv[key].shape == (2,)
+            assert iv[key][0] == i1[key], key
+
+
+def test_vector_trajectory_is_public_and_matches_the_single_env():
+    from presliding_env.simulate import N_REC
+
+    vec = PreslidingAxisVectorEnv(num_envs=2, autoreset_mode="Disabled")
+    vec.record = np.zeros((2, 50, N_REC))
+    vec.reset(seed=2)
+    single = gym.make("PreslidingAxis-v0")
+    single.reset(seed=2)
+    for _ in range(50):
+        vec.step(np.zeros((2, 1)))
+        single.step(np.zeros(1, np.float32))
+    tr = vec.trajectory(0)
+    assert np.array_equal(tr.data[:50], single.unwrapped.episode.trajectory().data[:50])
+    assert vec.elapsed_steps.tolist() == [50, 50]
+    with pytest.raises(ValueError, match="record"):
+        PreslidingAxisVectorEnv(num_envs=1).trajectory(0)

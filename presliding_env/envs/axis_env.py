@@ -13,104 +13,63 @@ from .. import layout as L
 from .._validate import check_choice, check_range
 from ..control import make_controller
 from ..friction import make_friction
-from ..params import AxisParams, SensorParams, build_params, initial_state
+from ..moves import MoveDistribution
+from ..params import AxisParams, SensorParams, build_params
 from ..references import Reference, paper_profile, settling_move
-from ..simulate import N_REC
-from .kernels import (
-    BAND_MM,
-    EP_CLIPPED,
-    EP_END_STEP,
-    EP_ERROR,
-    EP_IN_BAND_STEPS,
-    EP_K,
-    EP_N_STEPS,
-    EP_PREV_ACTION,
-    EP_R_ACTION,
-    EP_R_ERROR,
-    EP_R_OVERSHOOT,
-    EP_R_RATE,
-    EP_TORQUE_SCALE,
-    EP_U,
-    OBS_LIMIT,
-    REF_PAD,
-    env_step,
-    new_episode_array,
-    write_obs,
-)
-
-OBS_NAMES = (
-    "error_scaled",  # (x_ref − x̂)/0.1 mm, clipped to ±10
-    "velocity_scaled",  # v̂ / 500 mm/s
-    "ref_velocity_scaled",  # reference velocity / 500 mm/s
-    "ref_ahead_scaled",  # (x_ref[k+10] − x_ref[k]) / 1 mm: where the reference goes in 5 ms
-    "base_torque_scaled",  # base controller output / torque limit
-    "previous_action",  # last action in [−1, 1]
-    "time_since_stop_scaled",  # min(time since the reference stopped, 0.1 s) / 0.1 s (0 while moving)
-)
-PRIVILEGED_NAMES = ("friction_scaled", "presliding_state_scaled", "table_minus_motor_scaled")
-SUCCESS_HOLD_S = 0.05
+from .episode import SUCCESS_HOLD_S, Episode, step_info  # noqa: F401  (SUCCESS_HOLD_S re-exported)
+from .kernels import EP_K, env_step, new_episode_array
+from .observation import OBS_LIMIT, OBS_NAMES, PRIVILEGED_NAMES, observation_table
 
 
 class PreslidingAxisEnv(gym.Env):
     """Settle the ball-screw axis into ±0.01 mm with a residual torque.
 
-    ## Description
-    A BLDC motor drives a table through a ball screw with presliding friction and backlash
-    (see README "Physics").  A reference controller (``base_controller``) runs in the loop; the
-    action adds a residual torque Δu to its output (or is the whole torque when
-    ``base_controller="none"``).  One step is one 500 µs control period.
+        ## Description
+        A BLDC motor drives a table through a ball screw with presliding friction and backlash
+        (see docs/physics.md).  A reference controller (``base_controller``) runs in the loop; the
+        action adds a residual torque Δu to its output (or is the whole torque when
+        ``base_controller="none"``).  One step is one 500 µs control period.
 
-    ## Action Space
-    ``Box(-1, 1, (1,), float32)``, scaled by ``max_residual_nm`` (by the torque limit when the
-    base controller is "none").  Out-of-range actions are clipped and counted in
-    ``info["clipped_actions"]``; NaN/inf raises ValueError.
+        ## Action Space
+        ``Box(-1, 1, (1,), float32)``, scaled by ``max_residual_nm`` (by the torque limit when the
+        base controller is "none").  Out-of-range actions are clipped and counted in
+        ``info["clipped_actions"]``; NaN/inf raises ValueError.
 
-    ## Observation Space
-    ``Box(-10, 10, (7,), float32)`` (10 with ``privileged=True``), all clipped to ±10:
+        ## Observation Space
+        ``Box(-10, 10, (7,), float32)`` (10 with ``privileged=True``, entries marked *), all
+        clipped to ±10 (:data:`presliding_env.envs.observation.OBSERVATION`):
 
-    ====  =========================  ============================================
-    idx   name                       definition
-    ====  =========================  ============================================
-    0     error_scaled               (x_ref − x̂) / 0.1 mm (x̂: encoder position)
-    1     velocity_scaled            v̂ / 500 mm/s (encoder difference velocity)
-    2     ref_velocity_scaled        reference velocity / 500 mm/s
-    3     ref_ahead_scaled           (x_ref[k+10] − x_ref[k]) / 1 mm
-    4     base_torque_scaled         base controller output / torque limit
-    5     previous_action            last action
-    6     time_since_stop_scaled     min(time since the reference stopped, 0.1 s) / 0.1 s
-    7*    friction_scaled            true table friction / 0.1 Nm  (privileged)
-    8*    presliding_state_scaled    first friction state slot after F, v / 0.1
-    9*    table_minus_motor_scaled   (x_t − x_m) / backlash scale 0.01 mm
-    ====  =========================  ============================================
+    {observation_table}
 
-    ## Rewards
-    ``r = r_e − w_action·a² − w_rate·(a − a_prev)² − w_overshoot·min(1, p/0.01 mm)`` with
-    p = max(0, encoder position beyond the reference in the direction of the last reference
-    motion) — an optional overshoot penalty (default 0) — and
-    ``r_e = 1`` if |e| ≤ 0.01 mm else ``max(−1, −0.5·log10(|e|/0.01 mm))`` on the measured
-    error e.  Terms in ``info["reward_terms"]``.  An end-stop termination costs the worst
-    per-step reward for every remaining step, so it is never cheaper than staying.
+        ## Rewards
+        ``r = r_e − w_action·a² − w_rate·(a − a_prev)² − w_overshoot·min(1, p/0.01 mm)`` with
+        p = max(0, encoder position beyond the reference in the direction of the last reference
+        motion) — an optional overshoot penalty (default 0) — and
+        ``r_e = 1`` if |e| ≤ 0.01 mm else ``max(−1, −0.5·log10(|e|/0.01 mm))`` on the measured
+        error e.  The terms are ``info["reward_error"]``, ``["reward_action"]``, ``["reward_rate"]``,
+        ``["reward_overshoot"]``; they add up to the reward.  An end-stop termination costs the worst
+        per-step reward for every remaining step, so it is never cheaper than staying.
 
-    ## Starting State
-    At rest at a random position, friction virgin; ``reset(options={"distance_mm": d})``
-    fixes the move, ``{"start_mm": x}`` the start, ``{"approach_mm": a}`` a prior move (friction
-    history), ``{"params": {...}}`` the plant parameters (as reported in ``info["params"]``).
+        ## Starting State
+        At rest at a random position, friction virgin; ``reset(options={"distance_mm": d})``
+        fixes the move, ``{"start_mm": x}`` the start, ``{"approach_mm": a}`` a prior move (friction
+        history), ``{"params": {...}}`` the plant parameters (as reported in ``info["params"]``).
 
-    ## Episode End
-    ``terminated`` when the table hits an end stop; ``truncated`` on the step that uses the
-    reference's last sample (the end of the move's hold window, ``hold_s`` after the stop) or
-    by ``max_episode_steps`` (TimeLimit, a safety limit).  ``info["is_success"]``: inside the
-    band for the last 50 ms.
+        ## Episode End
+        ``terminated`` when the table hits an end stop; ``truncated`` on the step that uses the
+        reference's last sample (the end of the move's hold window, ``hold_s`` after the stop) or
+        by ``max_episode_steps`` (TimeLimit, a safety limit).  ``info["is_success"]``: inside the
+        band for the last 50 ms.
 
-    ## Arguments
-    ``base_controller`` ("p-pi", "pi-pi", "p-pi-fffo", "none"), ``friction`` (name, params or
-    dict), ``backlash_mm``, ``max_residual_nm`` (0, 1.9], ``task`` ("settle", "profile"),
-    ``randomize`` (None, "mild", "wide" or a dict, see :mod:`presliding_env.envs.randomize`),
-    ``privileged`` (bool), ``w_action``, ``w_rate``, ``w_overshoot`` (≥ 0), ``noise_std_mm``, ``quantize``,
-    ``hold_s`` (settle window after the move), ``max_distance_mm``, ``render_mode``.
+        ## Arguments
+        ``base_controller`` ("p-pi", "pi-pi", "p-pi-fffo", "none"), ``friction`` (name, params or
+        dict), ``backlash_mm``, ``max_residual_nm`` (0, 1.9], ``task`` ("settle", "profile"),
+        ``randomize`` (None, "mild", "wide" or a dict, see :mod:`presliding_env.envs.randomize`),
+        ``privileged`` (bool), ``w_action``, ``w_rate``, ``w_overshoot`` (≥ 0), ``noise_std_mm``, ``quantize``,
+        ``hold_s`` (settle window after the move), ``max_distance_mm``, ``render_mode``.
 
-    ## Version History
-    * v0: initial version.
+        ## Version History
+        * v0: initial version.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
@@ -150,6 +109,7 @@ class PreslidingAxisEnv(gym.Env):
         self.sensors = SensorParams(noise_std_mm=noise_std_mm, quantize=quantize)
         self.hold_s = check_range("PreslidingAxisEnv", "hold_s", hold_s, 0.01, 100.0, unit="s")
         self.max_distance_mm = check_range("PreslidingAxisEnv", "max_distance_mm", max_distance_mm, 0.01, 350.0)
+        self.moves = MoveDistribution(max_distance_mm=self.max_distance_mm, hold_s=self.hold_s)
         if render_mode is not None:
             check_choice("PreslidingAxisEnv", "render_mode", render_mode, ("rgb_array",))
         self.render_mode = render_mode
@@ -157,7 +117,6 @@ class PreslidingAxisEnv(gym.Env):
         n_obs = len(OBS_NAMES) + (len(PRIVILEGED_NAMES) if self.privileged else 0)
         self.observation_space = spaces.Box(-OBS_LIMIT, OBS_LIMIT, (n_obs,), np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
-        self._params_info: dict[str, Any] = {}
         self._begin_episode(
             build_params(self.axis, self.friction, self.sensors, self.controller),
             settling_move(1.0, 200.0, hold_s=0.01),
@@ -165,22 +124,16 @@ class PreslidingAxisEnv(gym.Env):
 
     # -- episode set-up -------------------------------------------------------------------
     def _draw_reference(self, options: dict[str, Any]) -> Reference:
-        rng = self.np_random
         if self.task == "profile":
             return paper_profile()
-        if "distance_mm" in options:
-            d = check_range("reset options", "distance_mm", options["distance_mm"], -350.0, 350.0, unit="mm")
-        else:
-            d = float(np.exp(rng.uniform(np.log(0.01), np.log(self.max_distance_mm)))) * rng.choice([-1.0, 1.0])
-        approach = float(
-            options.get("approach_mm", rng.choice([-1.0, 1.0]) * np.exp(rng.uniform(np.log(0.005), np.log(2.0))))
+        move = self.moves.sample(
+            self.np_random,
+            self.axis,
+            distance_mm=options.get("distance_mm"),
+            approach_mm=options.get("approach_mm"),
+            start_mm=options.get("start_mm"),
         )
-        lo = self.axis.stroke_min_mm + 10 + max(0.0, -d) + max(0.0, approach)
-        hi = self.axis.stroke_max_mm - 10 - max(0.0, d) - max(0.0, -approach)
-        if lo >= hi:
-            raise ValueError(f"reset options: distance_mm={d:g} does not fit the {self.axis.stroke_max_mm:g} mm stroke")
-        start = float(options.get("start_mm", rng.uniform(lo, hi)))
-        return settling_move(d, start, hold_s=self.hold_s, settle_before_s=0.05, approach_mm=approach)
+        return move.reference
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
@@ -188,65 +141,52 @@ class PreslidingAxisEnv(gym.Env):
         if "scenario" in options:  # benchmark harness: exact scenario
             sc = options["scenario"]
             axis, friction, sensors, ref = sc.axis, sc.friction, sc.sensors, sc.reference
-            self._params_info = {"axis": axis.to_dict(), "friction": friction.to_dict(), "sensors": sensors.to_dict()}
+            params_info = {"axis": axis.to_dict(), "friction": friction.to_dict(), "sensors": sensors.to_dict()}
         else:
-            axis, friction, sensors, self._params_info = self.randomizer.draw(
+            axis, friction, sensors, params_info = self.randomizer.draw(
                 self.np_random, self.axis, self.friction, self.sensors, options.get("params")
             )
             ref = self._draw_reference(options)
-        self._begin_episode(build_params(axis, friction, sensors, self.controller), ref)
-        return self._obs.astype(np.float32), {"params": self._params_info, "distance_mm": self._move.distance_mm}
+        self._begin_episode(build_params(axis, friction, sensors, self.controller), ref, params_info)
+        return self.episode.obs.astype(np.float32), {
+            "params": self.episode.params_info,
+            "distance_mm": self.episode.move.distance_mm,
+        }
 
-    def _begin_episode(self, p: np.ndarray, ref: Reference) -> None:
-        """Arrays of one episode: state, params, padded reference, noise, episode scalars."""
-        self._p = p
-        self._ref = ref
-        self._move = ref.moves[ref.measured[-1]]
-        self._x_ref_ext = np.concatenate([ref.x_ref_mm, np.full(REF_PAD, ref.x_ref_mm[-1])])
-        self._v_ref = np.concatenate([ref.velocity_mm_s(), np.zeros(REF_PAD)])
-        n = ref.n_steps
-        self._noise = self.np_random.standard_normal(n + REF_PAD) if p[L.NOISE_STD] > 0 else np.zeros(n + REF_PAD)
-        self._s = initial_state(p, ref.start_mm)
-        self._ep = new_episode_array(self.torque_scale, self.w_action, self.w_rate, self.privileged, self.w_overshoot)
-        self._ep[EP_N_STEPS] = n
-        self._ep[EP_END_STEP] = self._move.end_step
-        self._obs = np.zeros(len(OBS_NAMES) + (len(PRIVILEGED_NAMES) if self.privileged else 0))
-        write_obs(self._s, self._p, self._x_ref_ext, self._v_ref, self._ep, self._obs)
-        self._rec = np.empty((n + REF_PAD, N_REC))
-        self._n_rec = 0
+    def _begin_episode(self, p: np.ndarray, ref: Reference, params_info: dict[str, Any] | None = None) -> None:
+        scalars = new_episode_array(self.torque_scale, self.w_action, self.w_rate, self.privileged, self.w_overshoot)
+        self.episode = Episode.new(p, ref, self.np_random, self.observation_space.shape[0], scalars, params_info)
 
     # -- stepping ---------------------------------------------------------------------------
     def step(self, action):
         a = action_value(action)
-        k = int(self._ep[EP_K])
-        i = self._n_rec
-        if i == self._rec.shape[0]:  # stepped past the reference: keep recording
-            self._rec = np.concatenate([self._rec, np.empty_like(self._rec)])
+        e = self.episode
+        k = int(e.scalars[EP_K])
+        i = e.record_row()
         reward, terminated, reference_done = env_step(
-            self._s, self._p, self._x_ref_ext, self._v_ref, self._noise, self._ep, a, self._obs, self._rec, i
+            e.state, e.params, e.x_ref, e.v_ref, e.noise, e.scalars, a, e.obs, e.record, i
         )
-        self._n_rec = i + 1
-        return (
-            self._obs.astype(np.float32),
-            float(reward),
-            bool(terminated),
-            bool(reference_done and not terminated),
-            step_info(self._s, self._p, self._ep, self._x_ref_ext, k),
-        )
+        e.n_recorded = i + 1
+        sv, ev = e.state.tolist(), e.scalars.tolist()  # one conversion each instead of one per value
+        info = step_info(sv, e.params[L.TS].item(), ev, k, e.x_ref[int(ev[EP_K])].item())
+        info["in_band"] = bool(info["in_band"])
+        info["is_success"] = bool(info["is_success"])
+        info["clipped_actions"] = int(info["clipped_actions"])
+        return e.obs.astype(np.float32), float(reward), bool(terminated), bool(reference_done and not terminated), info
 
     def trajectory(self) -> np.ndarray:
-        """Recorded rows so far (columns ``presliding_env.simulate.REC_*``)."""
-        return self._rec[: self._n_rec].copy()
+        """Recorded rows so far (columns ``presliding_env.simulate.REC_*``); see also ``episode.trajectory()``."""
+        return self.episode.record[: self.episode.n_recorded].copy()
 
     def render(self):
         if self.render_mode != "rgb_array":
             return None
         from .render import render_episode
 
-        return render_episode(self.trajectory(), self._ref.dt)
+        return render_episode(self.trajectory(), self.episode.reference.dt)
 
     def close(self) -> None:
-        self._n_rec = 0
+        self.episode.n_recorded = 0
 
 
 def action_value(action: Any) -> float:
@@ -264,26 +204,6 @@ def action_value(action: Any) -> float:
     return a
 
 
-def step_info(s: np.ndarray, p: np.ndarray, ep: np.ndarray, x_ref: np.ndarray, k: int) -> dict[str, Any]:
-    """The per-step info dict (DESIGN.md §5 keys) from a state after :func:`env_step`."""
-    sv, ev = s.tolist(), ep.tolist()  # one conversion each instead of one per value
-    error = ev[EP_ERROR]
-    return {
-        "position_mm": sv[L.X_MEAS],
-        "table_position_mm": sv[L.X_T],
-        "reference_mm": float(x_ref[int(ev[EP_K])]),
-        "error_mm": error,
-        "torque_nm": ev[EP_U],
-        "base_torque_nm": sv[L.U_BASE],
-        "residual_nm": ev[EP_PREV_ACTION] * ev[EP_TORQUE_SCALE],
-        "friction_nm": sv[L.FRICTION_NM],
-        "in_band": abs(error) <= BAND_MM,
-        "reward_terms": {
-            "error": ev[EP_R_ERROR],
-            "action": ev[EP_R_ACTION],
-            "overshoot": ev[EP_R_OVERSHOOT],
-            "rate": ev[EP_R_RATE],
-        },
-        "clipped_actions": int(ev[EP_CLIPPED]),
-        "is_success": bool(ev[EP_IN_BAND_STEPS] * p[L.TS] >= SUCCESS_HOLD_S and k >= ev[EP_END_STEP]),
-    }
+PreslidingAxisEnv.__doc__ = (PreslidingAxisEnv.__doc__ or "").replace(
+    "{observation_table}", "\n".join("    " + line for line in observation_table().splitlines())
+)

@@ -20,12 +20,30 @@ from .. import layout as L
 from .._jit import kernel
 from ..friction.dispatch import friction_presliding
 from ..loop import closed_loop_step
+from ..metrics import BAND_MM
 from ..simulate import record_controller, record_plant
+from .observation import N_OBS, N_PRIVILEGED, OBS_LIMIT, OBSERVATION, SCALE  # noqa: F401
 
-BAND_MM = 0.01
-OBS_LIMIT = 10.0
-N_OBS = 7
-N_PRIVILEGED = 3
+_I = {e.name: i for i, e in enumerate(OBSERVATION)}
+I_ERROR, I_VEL, I_REF_VEL, I_REF_AHEAD = (
+    _I["error_scaled"],
+    _I["velocity_scaled"],
+    _I["ref_velocity_scaled"],
+    _I["ref_ahead_scaled"],
+)
+I_BASE_TORQUE, I_PREV_ACTION, I_T_STOP = _I["base_torque_scaled"], _I["previous_action"], _I["time_since_stop_scaled"]
+I_FRICTION, I_PRESLIDING, I_GAP = _I["friction_scaled"], _I["presliding_state_scaled"], _I["table_minus_motor_scaled"]
+SC_ERROR, SC_VEL, SC_REF_VEL, SC_REF_AHEAD = (
+    SCALE["error_scaled"],
+    SCALE["velocity_scaled"],
+    SCALE["ref_velocity_scaled"],
+    SCALE["ref_ahead_scaled"],
+)
+SC_FRICTION, SC_PRESLIDING, SC_GAP = (
+    SCALE["friction_scaled"],
+    SCALE["presliding_state_scaled"],
+    SCALE["table_minus_motor_scaled"],
+)
 REF_AHEAD_STEPS = 10
 REF_PAD = REF_AHEAD_STEPS + 1
 
@@ -38,7 +56,7 @@ EP_W_OVERSHOOT, EP_DIRECTION, EP_R_OVERSHOOT = 15, 16, 17  # direction: sign of 
 N_EP = 18
 
 TERMINAL_STEP_COST_BASE = 2.0  # worst error term (−1) minus best (+1)
-TIME_SINCE_STOP_SCALE_S = 0.1  # the time-since-stop observation saturates at 1 after this
+TIME_SINCE_STOP_SCALE_S = SCALE["time_since_stop_scaled"]  # the observation saturates at 1 after this
 
 
 @kernel
@@ -59,22 +77,22 @@ def _clip(x: float) -> float:
 
 @kernel
 def write_obs(s, p, x_ref, v_ref, ep, out) -> None:
-    """Observation of the current step into ``out`` (see the env docstring's table)."""
+    """Observation of the current step into ``out`` (:data:`presliding_env.envs.observation.OBSERVATION`)."""
     k = int(ep[EP_K])
     xr = x_ref[k]
     x_hat = s[L.X_MEAS] if s[L.SENSOR_READY] != 0.0 else s[L.X_M]
     t_stop = max(0.0, k - ep[EP_END_STEP]) * p[L.TS]
-    out[0] = _clip((xr - x_hat) / 0.1)
-    out[1] = _clip(s[L.V_MEAS] / 500.0)
-    out[2] = _clip(v_ref[k] / 500.0)
-    out[3] = _clip((x_ref[k + REF_AHEAD_STEPS] - xr) / 1.0)
-    out[4] = _clip(s[L.U_BASE] / p[L.U_MAX])
-    out[5] = _clip(ep[EP_PREV_ACTION])
-    out[6] = min(t_stop, TIME_SINCE_STOP_SCALE_S) / TIME_SINCE_STOP_SCALE_S
+    out[I_ERROR] = _clip((xr - x_hat) / SC_ERROR)
+    out[I_VEL] = _clip(s[L.V_MEAS] / SC_VEL)
+    out[I_REF_VEL] = _clip(v_ref[k] / SC_REF_VEL)
+    out[I_REF_AHEAD] = _clip((x_ref[k + REF_AHEAD_STEPS] - xr) / SC_REF_AHEAD)
+    out[I_BASE_TORQUE] = _clip(s[L.U_BASE] / p[L.U_MAX])
+    out[I_PREV_ACTION] = _clip(ep[EP_PREV_ACTION])
+    out[I_T_STOP] = min(t_stop, TIME_SINCE_STOP_SCALE_S) / TIME_SINCE_STOP_SCALE_S
     if ep[EP_PRIVILEGED] != 0.0:
-        out[7] = _clip(s[L.FRICTION_NM] / 0.1)
-        out[8] = _clip(friction_presliding(s, p) / 0.1)
-        out[9] = _clip((s[L.X_T] - s[L.X_M]) / 0.01)
+        out[I_FRICTION] = _clip(s[L.FRICTION_NM] / SC_FRICTION)
+        out[I_PRESLIDING] = _clip(friction_presliding(s, p) / SC_PRESLIDING)
+        out[I_GAP] = _clip((s[L.X_T] - s[L.X_M]) / SC_GAP)
 
 
 @kernel

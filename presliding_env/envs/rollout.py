@@ -43,14 +43,6 @@ def rollout_policy(
         obs, _, terminated, truncated, _ = venv.step(np.asarray(action, dtype=np.float32).reshape(n, 1))
         if np.all(terminated | truncated):
             break
-    out = []
-    for i, sc in enumerate(scenarios):
-        m = sc.reference.n_steps
-        rows = venv.record[i, :m]
-        done = int(venv._elapsed[i])
-        if done < m:  # end stop: hold the last recorded row
-            rows[done:] = rows[done - 1]
-        e = venv.envs[i]
-        out.append(Trajectory(rows.copy(), sc.reference, e._p.copy(), e._s.copy()))
+    out = [venv.trajectory(i) for i in range(n)]
     venv.close()
     return out

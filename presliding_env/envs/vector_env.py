@@ -17,20 +17,10 @@ from gymnasium.vector.utils import batch_space
 
 from .. import layout as L
 from .._validate import check_int
-from ..simulate import N_REC
-from .axis_env import SUCCESS_HOLD_S, PreslidingAxisEnv
-from .kernels import (
-    BAND_MM,
-    EP_END_STEP,
-    EP_ERROR,
-    EP_IN_BAND_STEPS,
-    EP_K,
-    EP_U,
-    N_EP,
-    REF_PAD,
-    vector_step,
-    vector_step_serial,
-)
+from ..simulate import N_REC, Trajectory
+from .axis_env import PreslidingAxisEnv
+from .episode import step_info
+from .kernels import EP_K, N_EP, REF_PAD, vector_step, vector_step_serial
 
 PARALLEL_MIN_ENVS = 64  # below this, one thread is faster than numba's parallel loop
 
@@ -42,9 +32,10 @@ class PreslidingAxisVectorEnv(VectorEnv):
     64 envs on) steps the rows in numba threads.  ``autoreset_mode`` is
     ``"NextStep"`` (gymnasium default), ``"SameStep"`` (``final_obs`` / ``final_info`` in info,
     used by the SB3 adapter) or ``"Disabled"``.  Every other keyword goes to the single env.
-    ``info`` holds arrays (one entry per sub-env) of ``position_mm``, ``table_position_mm``,
-    ``reference_mm``, ``error_mm``, ``torque_nm``, ``base_torque_nm``, ``friction_nm``,
-    ``in_band``, ``is_success`` and, on reset, ``distance_mm``.
+    ``info`` holds the single env's step keys (:data:`presliding_env.envs.episode.INFO_KEYS`),
+    as arrays with one entry per sub-env, and, on reset, ``distance_mm``.  With
+    ``record`` set to a ``(num_envs, steps, N_REC)`` array, :meth:`trajectory` returns each
+    sub-env's recorded episode.
     """
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
@@ -75,7 +66,7 @@ class PreslidingAxisVectorEnv(VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         n = self.num_envs
-        n_obs = self.envs[0]._obs.size
+        n_obs = self.envs[0].episode.obs.size
         self._states = np.zeros((n, L.N_STATE))
         self._params = np.zeros((n, L.N_PARAMS))
         self._ep = np.zeros((n, N_EP))
@@ -93,6 +84,7 @@ class PreslidingAxisVectorEnv(VectorEnv):
         self._autoreset = np.zeros(n, dtype=np.bool_)
         self._active = np.ones(n, dtype=np.bool_)
         self._no_rec = np.zeros((n, 1, N_REC))
+        self._step_k = np.zeros(n)
         self.record: np.ndarray | None = None  # (n, steps, N_REC) when recording (benchmark)
 
     # -- episode set-up -----------------------------------------------------------------------
@@ -107,28 +99,25 @@ class PreslidingAxisVectorEnv(VectorEnv):
             setattr(self, name, new)
         self._width = width
         for i in range(n):
-            self._bind(i)
+            self._load_reference(i)
 
-    def _bind(self, i: int) -> None:
-        """Copy sub-env i's fresh episode into row i and make its arrays views of the rows."""
-        e = self.envs[i]
-        m = e._x_ref_ext.size
-        self._x_ref[i, :m], self._x_ref[i, m:] = e._x_ref_ext, e._x_ref_ext[-1]
-        self._v_ref[i, :m], self._v_ref[i, m:] = e._v_ref, 0.0
-        self._noise[i, :m], self._noise[i, m:] = e._noise, 0.0
-        if e._s.base is not self._states:
-            self._states[i], self._params[i], self._ep[i], self._obs[i] = e._s, e._p, e._ep, e._obs
-            e._s, e._p, e._ep, e._obs = self._states[i], self._params[i], self._ep[i], self._obs[i]
-        e._x_ref_ext, e._v_ref, e._noise = self._x_ref[i], self._v_ref[i], self._noise[i]
+    def _load_reference(self, i: int) -> None:
+        """Copy sub-env i's padded reference and noise into row i (padded to the row width)."""
+        e = self.envs[i].episode
+        m = e.x_ref.size
+        self._x_ref[i, :m], self._x_ref[i, m:] = e.x_ref, e.x_ref[-1]
+        self._v_ref[i, :m], self._v_ref[i, m:] = e.v_ref, 0.0
+        self._noise[i, :m], self._noise[i, m:] = e.noise, 0.0
 
     def _reset_one(self, i: int, seed: int | None, options: dict[str, Any] | None) -> dict[str, Any]:
         e = self.envs[i]
         _, info = e.reset(seed=seed, options=options)
+        e.episode.move_into(self._states[i], self._params[i], self._ep[i], self._obs[i])
         self._elapsed[i] = 0
-        if e._x_ref_ext.size > self._width:
-            self._ensure_width(e._x_ref_ext.size + REF_PAD)
+        if e.episode.x_ref.size > self._width:
+            self._ensure_width(e.episode.x_ref.size + REF_PAD)
         else:
-            self._bind(i)
+            self._load_reference(i)
         return info
 
     def reset(self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None):
@@ -172,6 +161,7 @@ class PreslidingAxisVectorEnv(VectorEnv):
         else:
             resetting = np.zeros(self.num_envs, dtype=np.bool_)
         np.logical_not(resetting, out=self._active)
+        self._step_k = self._ep[:, EP_K].copy()
         if self.autoreset_mode == AutoresetMode.DISABLED:  # finished episodes stay frozen until reset
             self._active &= ~(self._terminated | self._truncated)
         rec = self.record if self.record is not None else self._no_rec
@@ -217,22 +207,31 @@ class PreslidingAxisVectorEnv(VectorEnv):
         )
 
     def _info(self, mask: np.ndarray) -> dict[str, Any]:
-        s, ep, dt = self._states, self._ep, self._params[:, L.TS]
-        k = ep[:, EP_K].astype(np.int64)
-        info: dict[str, Any] = {
-            "position_mm": s[:, L.X_MEAS].copy(),
-            "table_position_mm": s[:, L.X_T].copy(),
-            "reference_mm": self._x_ref[np.arange(self.num_envs), k],
-            "error_mm": ep[:, EP_ERROR].copy(),
-            "torque_nm": ep[:, EP_U].copy(),
-            "base_torque_nm": s[:, L.U_BASE].copy(),
-            "friction_nm": s[:, L.FRICTION_NM].copy(),
-            "in_band": np.abs(ep[:, EP_ERROR]) <= BAND_MM,
-            "is_success": (ep[:, EP_IN_BAND_STEPS] * dt >= SUCCESS_HOLD_S) & (k >= ep[:, EP_END_STEP]),
-        }
+        k = self._ep[:, EP_K].astype(np.int64)
+        reference = self._x_ref[np.arange(self.num_envs), k]
+        info = step_info(self._states.T, self._params[:, L.TS], self._ep.T, self._step_k, reference)
         for key in list(info):
+            info[key] = np.array(info[key])  # own copies, not views of the stepped arrays
             info["_" + key] = mask.copy()
         return info
+
+    # -- reading episodes -------------------------------------------------------------------
+    @property
+    def elapsed_steps(self) -> np.ndarray:
+        """Steps each sub-env has taken in its current episode."""
+        return self._elapsed.copy()
+
+    def trajectory(self, i: int) -> Trajectory:
+        """Sub-env i's recorded episode (requires ``record``); after an end stop the last row is held."""
+        if self.record is None:
+            raise ValueError("trajectory: set record = np.zeros((num_envs, steps, N_REC)) before stepping")
+        e = self.envs[i].episode
+        m = min(e.reference.n_steps, self.record.shape[1])
+        rows = self.record[i, :m].copy()
+        done = int(self._elapsed[i])
+        if 0 < done < m:
+            rows[done:] = rows[done - 1]
+        return Trajectory(rows, e.reference, self._params[i].copy(), self._states[i].copy())
 
     def close_extras(self, **kwargs: Any) -> None:
         self.envs = []

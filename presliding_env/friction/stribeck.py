@@ -1,4 +1,4 @@
-"""Signed Stribeck curve S(v) = sgn(v)·[Fc + (Fs − Fc)·exp(−|v/Vs|^δ)]  (FRICTION.md)."""
+"""Signed Stribeck curve S(v) = sgn(v)·[Fc + (Fs − Fc)·exp(−|v/Vs|^δ)]."""
 
 from __future__ import annotations
 

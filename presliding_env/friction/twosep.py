@@ -1,6 +1,6 @@
 """2SEP: two-state friction model with elasto-plasticity (Ruderman & Bertram 2013), the default.
 
-Implemented equations (FRICTION.md; [rec] = reconstructed, see README "Physics"):
+Implemented equations ([rec] = reconstructed, see ``docs/physics.md``):
 
 * presliding state, Masing-type with reversal memory z1r [rec]::
 

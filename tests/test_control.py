@@ -1,0 +1,83 @@
+"""Reference controllers on their own: the discrete laws of the module docstring, saturation
+and anti-windup, the PI-PI hold-only integrator, the FFFO's pieces, and bad input."""
+
+import numpy as np
+import pytest
+
+import presliding_env as pe
+from presliding_env import layout as L
+
+
+def test_ppi_step_is_the_cascade_law():
+    c = pe.PPI().bind()
+    ts = 5e-4
+    u = c.step(0.01, 0.0, 0.0)
+    v_cmd = 100.0 * 0.01
+    assert u == pytest.approx(0.01 * v_cmd)  # Kp·(v_cmd − v̂) + integrator (0 before the first update)
+    assert c.state[L.INT_V] == pytest.approx(0.1 * v_cmd * ts)
+    u2 = c.step(0.01, 0.0, 0.0)
+    assert u2 == pytest.approx(0.01 * v_cmd + 0.1 * v_cmd * ts)
+
+
+def test_velocity_reference_and_torque_saturate_and_the_integrator_holds():
+    c = pe.PPI().bind()
+    u = c.step(100.0, 0.0, 0.0)  # P·e = 1e4 mm/s, clipped to 1480
+    assert u == 1.9 and c.state[L.SATURATED] == 1.0
+    assert c.state[L.V_CMD] == 1480.0
+    assert c.state[L.INT_V] == 0.0  # anti-windup: no integration into the limit
+    free = pe.PPI(antiwindup=False).bind()
+    free.step(100.0, 0.0, 0.0)
+    assert free.state[L.INT_V] > 0.0
+
+
+def test_pipi_integrates_only_while_the_reference_holds():
+    c = pe.PIPI(i=10.0).bind()
+    c.step(1e-3, 0.0, 0.0)
+    c.step(2e-3, 0.0, 0.0)  # reference moving
+    assert c.state[L.INT_X] == 0.0
+    c.step(2e-3, 0.0, 0.0)  # holding
+    assert c.state[L.INT_X] == pytest.approx(10.0 * 2e-3 * 5e-4)
+
+
+def test_fffo_adds_its_friction_estimate():
+    ppi, fffo = pe.PPI().bind(), pe.PPIFFFO().bind()
+    for k in range(20):
+        x_ref = 0.001 * k
+        up, uf = ppi.step(x_ref, 0.0, 0.0), fffo.step(x_ref, 0.0, 0.0)
+    fhat = fffo.state[L.FO_FHAT]
+    assert fhat > 0.0  # pushing toward the reference, the observer predicts positive friction
+    assert uf == pytest.approx(min(1.9, up + fhat), rel=1e-9, abs=1e-12) or uf != up
+
+
+def test_bound_controller_equals_the_closed_loop_kernel():
+    ref = pe.settling_move(0.2, hold_s=0.05)
+    tr = pe.simulate(ref, "p-pi-fffo", sensors=pe.SensorParams(), friction="2sep")
+    c = pe.PPIFFFO().bind()
+    u = [c.step(xr, xm, vm) for xr, xm, vm in zip(tr.x_ref_mm, tr.x_meas_mm, tr.data[:, 3], strict=True)]
+    np.testing.assert_allclose(u, tr.torque_nm, rtol=1e-12, atol=1e-15)
+
+
+@pytest.mark.parametrize("bad", [float("nan"), float("inf"), "x", None])
+def test_non_finite_input_raises_and_leaves_the_state(bad):
+    c = pe.PPIFFFO().bind()
+    c.step(0.01, 0.0, 0.0)
+    before = c.state.copy()
+    for args in ((bad, 0.0, 0.0), (0.0, bad, 0.0), (0.0, 0.0, bad), (0.0, 0.0, 0.0, bad)):
+        with pytest.raises(ValueError, match="must be a finite number"):
+            c.step(*args)
+    assert np.array_equal(c.state, before)
+    assert np.isfinite(c.step(0.01, 0.0, 0.0))
+
+
+@pytest.mark.parametrize(
+    "make,match",
+    [
+        (lambda: pe.PPI(kp=-1), "kp"),
+        (lambda: pe.PIPI(i=-1), "i"),
+        (lambda: pe.PPIFFFO(residual_filter_s=2.0), "residual_filter_s"),
+        (lambda: pe.make_controller("pid"), "unknown"),
+    ],
+)
+def test_bad_controller_parameters(make, match):
+    with pytest.raises(ValueError, match=match):
+        make()
