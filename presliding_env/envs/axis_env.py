@@ -114,8 +114,8 @@ class PreslidingAxisEnv(gym.Env):
             check_choice("PreslidingAxisEnv", "render_mode", render_mode, ("rgb_array",))
         self.render_mode = render_mode
         self.torque_scale = self.axis.torque_limit_nm if self.controller.name == "none" else self.max_residual_nm
-        n_obs = len(OBS_NAMES) + (len(PRIVILEGED_NAMES) if self.privileged else 0)
-        self.observation_space = spaces.Box(-OBS_LIMIT, OBS_LIMIT, (n_obs,), np.float32)
+        self.n_obs = len(OBS_NAMES) + (len(PRIVILEGED_NAMES) if self.privileged else 0)
+        self.observation_space = spaces.Box(-OBS_LIMIT, OBS_LIMIT, (self.n_obs,), np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
         self._begin_episode(
             build_params(self.axis, self.friction, self.sensors, self.controller),
@@ -155,7 +155,7 @@ class PreslidingAxisEnv(gym.Env):
 
     def _begin_episode(self, p: np.ndarray, ref: Reference, params_info: dict[str, Any] | None = None) -> None:
         scalars = new_episode_array(self.torque_scale, self.w_action, self.w_rate, self.privileged, self.w_overshoot)
-        self.episode = Episode.new(p, ref, self.np_random, self.observation_space.shape[0], scalars, params_info)
+        self.episode = Episode.new(p, ref, self.np_random, self.n_obs, scalars, params_info)
 
     # -- stepping ---------------------------------------------------------------------------
     def step(self, action):

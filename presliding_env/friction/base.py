@@ -81,16 +81,40 @@ class FrictionParams:
         """Coulomb (sliding) friction level [Nm]; 0 for models without one."""
         return 0.0
 
-    def _check_stribeck_fields(self) -> None:
-        """Validate the Stribeck fields fc_nm, fs_nm, vs_mm_s, delta shared by several models."""
+
+@dataclass(frozen=True)
+class StribeckParams(FrictionParams):
+    """Base of the models with a Stribeck curve S(v) = sgn(v)·[Fc + (Fs − Fc)·exp(−|v/Vs|^δ)]:
+    its four fields come first, are validated here, and scale with the force level."""
+
+    fc_nm: float = 0.05
+    fs_nm: float = 0.065
+    vs_mm_s: float = 2.0
+    delta: float = 1.0
+
+    def __post_init__(self) -> None:
         from .._validate import check_range
 
         o = type(self).__name__
         s = object.__setattr__
-        s(self, "fc_nm", check_range(o, "fc_nm", self.fc_nm, 0.0, 1.9, low_open=True, unit="Nm"))  # type: ignore[attr-defined]
-        s(self, "fs_nm", check_range(o, "fs_nm", self.fs_nm, self.fc_nm, 1.9, unit="Nm (fs_nm >= fc_nm)"))  # type: ignore[attr-defined]
-        s(self, "vs_mm_s", check_range(o, "vs_mm_s", self.vs_mm_s, 0.0, 1e4, low_open=True, unit="mm/s"))  # type: ignore[attr-defined]
-        s(self, "delta", check_range(o, "delta", self.delta, 0.5, 2.0))  # type: ignore[attr-defined]
+        s(self, "fc_nm", check_range(o, "fc_nm", self.fc_nm, 0.0, 1.9, low_open=True, unit="Nm"))
+        s(self, "fs_nm", check_range(o, "fs_nm", self.fs_nm, self.fc_nm, 1.9, unit="Nm (fs_nm >= fc_nm)"))
+        s(self, "vs_mm_s", check_range(o, "vs_mm_s", self.vs_mm_s, 0.0, 1e4, low_open=True, unit="mm/s"))
+        s(self, "delta", check_range(o, "delta", self.delta, 0.5, 2.0))
+
+    def _force_scaled(self, force_scale: float, **changes: Any) -> Any:
+        """Copy with Fc and Fs times ``force_scale`` and ``changes`` applied."""
+        return replace(self, fc_nm=self.fc_nm * force_scale, fs_nm=self.fs_nm * force_scale, **changes)
+
+    @property
+    def coulomb_nm(self) -> float:
+        return self.fc_nm
+
+
+def stribeck_slots(cls: type[StribeckParams]) -> tuple[int, int, int, int]:
+    """Params indices of a model's Fc, Fs, Vs and δ."""
+    p = param_slots(cls)
+    return p["fc_nm"], p["fs_nm"], p["vs_mm_s"], p["delta"]
 
 
 def param_slots(cls: type[FrictionParams]) -> dict[str, int]:

@@ -12,18 +12,18 @@ No presliding: the force is zero at rest, which is what makes it the "no memory"
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import ClassVar
 
 from .._jit import kernel
 from .._validate import check_range
 from ..layout import FT0
-from .base import ST_FORCE, ST_VEL, FrictionParams, param_slots
+from .base import ST_FORCE, ST_VEL, StribeckParams, param_slots, stribeck_slots
 from .stribeck import stribeck_abs
 
 
 @dataclass(frozen=True)
-class CoulombParams(FrictionParams):
+class CoulombParams(StribeckParams):
     """Regularized Stribeck + viscous parameters.
 
     ===============  =========  =======  ================================
@@ -40,31 +40,23 @@ class CoulombParams(FrictionParams):
 
     name: ClassVar[str] = "coulomb"
     model_id: ClassVar[int] = 1
-    fc_nm: float = 0.05
-    fs_nm: float = 0.065
-    vs_mm_s: float = 2.0
-    delta: float = 1.0
     viscous_nm_s_mm: float = 0.0
     v_eps_mm_s: float = 0.05
 
     def __post_init__(self) -> None:
         o = type(self).__name__
         s = object.__setattr__
-        self._check_stribeck_fields()
+        super().__post_init__()
         s(self, "viscous_nm_s_mm", check_range(o, "viscous_nm_s_mm", self.viscous_nm_s_mm, 0.0, 1.0))
         s(self, "v_eps_mm_s", check_range(o, "v_eps_mm_s", self.v_eps_mm_s, 0.0, 100.0, low_open=True))
 
     def scaled(self, force_scale: float = 1.0, stiffness_scale: float = 1.0) -> CoulombParams:
-        return replace(self, fc_nm=self.fc_nm * force_scale, fs_nm=self.fs_nm * force_scale)
-
-    @property
-    def coulomb_nm(self) -> float:
-        return self.fc_nm
+        return self._force_scaled(force_scale)
 
 
 MODEL_ID = CoulombParams.model_id
 _P = param_slots(CoulombParams)
-P_FC, P_FS, P_VS, P_DELTA = _P["fc_nm"], _P["fs_nm"], _P["vs_mm_s"], _P["delta"]
+P_FC, P_FS, P_VS, P_DELTA = stribeck_slots(CoulombParams)
 P_VISCOUS, P_V_EPS = _P["viscous_nm_s_mm"], _P["v_eps_mm_s"]
 
 

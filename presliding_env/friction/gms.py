@@ -14,20 +14,20 @@ step; the stick-to-slip switch clips the element at its threshold.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import ClassVar
 
 from .._jit import kernel
 from .._validate import check_range
 from ..layout import FT0
-from .base import ST_FORCE, ST_VEL, FrictionParams, param_slots, state_slots
+from .base import ST_FORCE, ST_VEL, StribeckParams, param_slots, state_slots, stribeck_slots
 from .stribeck import sign, stribeck, stribeck_abs
 
 MAX_ELEMENTS = 16
 
 
 @dataclass(frozen=True)
-class GMSParams(FrictionParams):
+class GMSParams(StribeckParams):
     """GMS parameters.
 
     ===============  =======  ==========================  ==========================================
@@ -61,10 +61,6 @@ class GMSParams(FrictionParams):
         ("element_force", MAX_ELEMENTS),
         ("element_mode", MAX_ELEMENTS),
     )
-    fc_nm: float = 0.05
-    fs_nm: float = 0.065
-    vs_mm_s: float = 2.0
-    delta: float = 1.0
     c_nm_s: float = 50.0
     alpha: tuple[float, ...] = (0.4, 0.3, 0.2, 0.1)
     breakaway_mm: tuple[float, ...] = (0.001, 0.003, 0.008, 0.02)
@@ -72,7 +68,7 @@ class GMSParams(FrictionParams):
     def __post_init__(self) -> None:
         o = type(self).__name__
         s = object.__setattr__
-        self._check_stribeck_fields()
+        super().__post_init__()
         s(self, "c_nm_s", check_range(o, "c_nm_s", self.c_nm_s, 0.0, 1e6, low_open=True, unit="Nm/s"))
         alpha = tuple(check_range(o, f"alpha[{i}]", a, 0.0, 1.0, low_open=True) for i, a in enumerate(self.alpha))
         brk = tuple(
@@ -99,22 +95,17 @@ class GMSParams(FrictionParams):
 
     def scaled(self, force_scale: float = 1.0, stiffness_scale: float = 1.0) -> GMSParams:
         # stiffer elements break away sooner at the same force
-        return replace(
-            self,
-            fc_nm=self.fc_nm * force_scale,
-            fs_nm=self.fs_nm * force_scale,
+        return self._force_scaled(
+            force_scale,
             c_nm_s=self.c_nm_s * force_scale,
             breakaway_mm=tuple(b * force_scale / stiffness_scale for b in self.breakaway_mm),
         )
 
-    @property
-    def coulomb_nm(self) -> float:
-        return self.fc_nm
-
 
 MODEL_ID = GMSParams.model_id
 _P = param_slots(GMSParams)
-P_N, P_FC, P_FS, P_VS, P_DELTA, P_C = (_P[k] for k in ("n_elements", "fc_nm", "fs_nm", "vs_mm_s", "delta", "c_nm_s"))
+P_FC, P_FS, P_VS, P_DELTA = stribeck_slots(GMSParams)
+P_N, P_C = _P["n_elements"], _P["c_nm_s"]
 P_K0, P_A0 = _P["stiffness_nm_mm"], _P["alpha"]  # first of MAX_ELEMENTS slots each
 _S = state_slots(GMSParams)
 S_F0, S_M0 = _S["element_force"], _S["element_mode"]  # mode 0 = stick, ±1 = slipping that way

@@ -15,18 +15,18 @@ and ż is taken as (z⁺ − z)/h, so σ1 damps consistently with the step.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import ClassVar
 
 from .._jit import kernel
 from .._validate import check_range
 from ..layout import FT0
-from .base import ST_FORCE, ST_VEL, FrictionParams, param_slots, state_slots
+from .base import ST_FORCE, ST_VEL, StribeckParams, param_slots, state_slots, stribeck_slots
 from .stribeck import sign, stribeck_abs
 
 
 @dataclass(frozen=True)
-class LuGreParams(FrictionParams):
+class LuGreParams(StribeckParams):
     """LuGre parameters (motor-torque equivalent units).
 
     ==================  ===========  =======  =================================================
@@ -56,10 +56,7 @@ class LuGreParams(FrictionParams):
         ("packed_vd_mm_s", 1),
     )
     state_fields: ClassVar[tuple[tuple[str, int], ...]] = (("z_mm", 1),)
-    fc_nm: float = 0.05
-    fs_nm: float = 0.065
-    vs_mm_s: float = 2.0
-    delta: float = 2.0
+    delta: float = 2.0  # LuGre's usual Gaussian Stribeck shape (the base default is 1)
     sigma0_nm_mm: float = 20.0
     sigma1_nm_s_mm: float = 0.02
     sigma2_nm_s_mm: float = 0.0
@@ -68,7 +65,7 @@ class LuGreParams(FrictionParams):
     def __post_init__(self) -> None:
         o = type(self).__name__
         s = object.__setattr__
-        self._check_stribeck_fields()
+        super().__post_init__()
         s(self, "sigma0_nm_mm", check_range(o, "sigma0_nm_mm", self.sigma0_nm_mm, 0.0, 1e5, low_open=True))
         s(self, "sigma1_nm_s_mm", check_range(o, "sigma1_nm_s_mm", self.sigma1_nm_s_mm, 0.0, 10.0))
         s(self, "sigma2_nm_s_mm", check_range(o, "sigma2_nm_s_mm", self.sigma2_nm_s_mm, 0.0, 1.0))
@@ -83,21 +80,12 @@ class LuGreParams(FrictionParams):
         return self.vd_mm_s if math.isfinite(self.vd_mm_s) else 0.0
 
     def scaled(self, force_scale: float = 1.0, stiffness_scale: float = 1.0) -> LuGreParams:
-        return replace(
-            self,
-            fc_nm=self.fc_nm * force_scale,
-            fs_nm=self.fs_nm * force_scale,
-            sigma0_nm_mm=self.sigma0_nm_mm * stiffness_scale,
-        )
-
-    @property
-    def coulomb_nm(self) -> float:
-        return self.fc_nm
+        return self._force_scaled(force_scale, sigma0_nm_mm=self.sigma0_nm_mm * stiffness_scale)
 
 
 MODEL_ID = LuGreParams.model_id
 _P = param_slots(LuGreParams)
-P_FC, P_FS, P_VS, P_DELTA = _P["fc_nm"], _P["fs_nm"], _P["vs_mm_s"], _P["delta"]
+P_FC, P_FS, P_VS, P_DELTA = stribeck_slots(LuGreParams)
 P_SIGMA0, P_SIGMA1, P_SIGMA2 = _P["sigma0_nm_mm"], _P["sigma1_nm_s_mm"], _P["sigma2_nm_s_mm"]
 P_VD = _P["packed_vd_mm_s"]
 S_Z = state_slots(LuGreParams)["z_mm"]  # bristle deflection [mm]

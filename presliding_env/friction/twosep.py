@@ -21,18 +21,18 @@ update is stable for any step size::
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import ClassVar
 
 from .._jit import kernel
 from .._validate import check_range
 from ..layout import FT0
-from .base import ST_FORCE, ST_VEL, FrictionParams, param_slots, state_slots
+from .base import ST_FORCE, ST_VEL, StribeckParams, param_slots, state_slots, stribeck_slots
 from .stribeck import sign, stribeck_abs
 
 
 @dataclass(frozen=True)
-class TwoSEPParams(FrictionParams):
+class TwoSEPParams(StribeckParams):
     """2SEP parameters (motor-torque equivalent units).
 
     =========  ==========  =======  ===================================================
@@ -50,36 +50,24 @@ class TwoSEPParams(FrictionParams):
     name: ClassVar[str] = "2sep"
     model_id: ClassVar[int] = 4
     state_fields: ClassVar[tuple[tuple[str, int], ...]] = (("z1", 1), ("z1r", 1), ("direction", 1))
-    fc_nm: float = 0.05
-    fs_nm: float = 0.065
-    vs_mm_s: float = 2.0
-    delta: float = 1.0
     k_nm_mm: float = 20.0
     b_nm_mm: float = 1.0
 
     def __post_init__(self) -> None:
         o = type(self).__name__
         set_ = object.__setattr__
-        self._check_stribeck_fields()
+        super().__post_init__()
         set_(self, "k_nm_mm", check_range(o, "k_nm_mm", self.k_nm_mm, 0.0, 1e5, low_open=True, unit="Nm/mm"))
         set_(self, "b_nm_mm", check_range(o, "b_nm_mm", self.b_nm_mm, 0.0, 1e5, low_open=True, unit="Nm/mm"))
 
     def scaled(self, force_scale: float = 1.0, stiffness_scale: float = 1.0) -> TwoSEPParams:
-        return replace(
-            self,
-            fc_nm=self.fc_nm * force_scale,
-            fs_nm=self.fs_nm * force_scale,
-            k_nm_mm=self.k_nm_mm * stiffness_scale,
-        )
-
-    @property
-    def coulomb_nm(self) -> float:
-        return self.fc_nm
+        return self._force_scaled(force_scale, k_nm_mm=self.k_nm_mm * stiffness_scale)
 
 
 MODEL_ID = TwoSEPParams.model_id
 _P = param_slots(TwoSEPParams)
-P_FC, P_FS, P_VS, P_DELTA, P_K, P_B = (_P[k] for k in ("fc_nm", "fs_nm", "vs_mm_s", "delta", "k_nm_mm", "b_nm_mm"))
+P_FC, P_FS, P_VS, P_DELTA = stribeck_slots(TwoSEPParams)
+P_K, P_B = _P["k_nm_mm"], _P["b_nm_mm"]
 _S = state_slots(TwoSEPParams)
 S_Z1, S_Z1R, S_DIR = _S["z1"], _S["z1r"], _S["direction"]
 
