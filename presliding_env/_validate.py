@@ -34,6 +34,13 @@ def check_range(
     return v
 
 
+def check_bool(owner: str, name: str, value: object) -> bool:
+    """Return ``value`` if it is True or False (numpy bools too); strings like "no" are errors."""
+    if isinstance(value, bool) or type(value).__name__ == "bool_":
+        return bool(value)
+    raise ValueError(f"{owner}.{name} must be True or False, got {value!r}")
+
+
 def check_choice(owner: str, name: str, value: str, choices: Sequence[str]) -> str:
     """Return ``value`` if it is one of ``choices``, else raise ValueError listing them."""
     if value not in choices:
@@ -43,7 +50,8 @@ def check_choice(owner: str, name: str, value: str, choices: Sequence[str]) -> s
 
 def check_int(owner: str, name: str, value: int, low: int, high: int) -> int:
     """Return ``int(value)`` if it is an integer in [low, high]."""
-    if isinstance(value, bool) or not isinstance(value, int | float) or float(value) != int(value):
+    bad_type = isinstance(value, bool) or not isinstance(value, int | float)
+    if bad_type or not math.isfinite(value) or float(value) != int(value):
         raise ValueError(f"{owner}.{name} must be an integer in [{low}, {high}], got {value!r}")
     v = int(value)
     if not low <= v <= high:

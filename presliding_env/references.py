@@ -42,6 +42,20 @@ class Reference:
     moves: tuple[Move, ...] = field(default_factory=tuple)
     measured: tuple[int, ...] = field(default_factory=tuple)
 
+    def __post_init__(self) -> None:
+        check_range("Reference", "dt", self.dt, 1e-6, 1.0, unit="s")
+        x = np.asarray(self.x_ref_mm)
+        if x.ndim != 1 or x.size < 1 or not np.issubdtype(x.dtype, np.number):
+            raise ValueError(f"Reference.x_ref_mm must be a non-empty 1-D array of positions, got shape {x.shape}")
+        if not np.all(np.isfinite(x)):
+            raise ValueError("Reference.x_ref_mm contains NaN or infinite values")
+        for j in self.measured:
+            if not 0 <= j < len(self.moves):
+                raise ValueError(f"Reference.measured names move {j}; the reference has {len(self.moves)} moves")
+        for m in self.moves:
+            if not 0 <= m.start_step <= m.end_step <= m.hold_end_step <= x.size:
+                raise ValueError(f"Reference.moves: steps of {m} do not fit the {x.size}-step reference")
+
     @property
     def n_steps(self) -> int:
         return int(self.x_ref_mm.size)

@@ -15,6 +15,7 @@ from numba import njit, prange
 
 from . import layout as L
 from ._jit import kernel
+from ._validate import check_range
 from .control import Controller, make_controller
 from .friction import FrictionParams
 from .loop import closed_loop_step
@@ -139,6 +140,15 @@ def prepare(
     initial_position_mm: float | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """(state, params) arrays for an episode, checking the reference against the axis."""
+    if not isinstance(reference, Reference):
+        raise ValueError(
+            f"reference must be a presliding_env.Reference (settling_move, paper_profile, ProfileBuilder), "
+            f"got {type(reference).__name__}"
+        )
+    if axis is not None and not isinstance(axis, AxisParams):
+        raise ValueError(f"axis must be an AxisParams or None (e.g. AxisParams(kind='rigid')), got {axis!r}")
+    if sensors is not None and not isinstance(sensors, SensorParams):
+        raise ValueError(f"sensors must be a SensorParams or None, got {sensors!r}")
     axis = axis or AxisParams()
     if abs(reference.dt - axis.control_period_s) > 1e-12:
         raise ValueError(
@@ -147,7 +157,13 @@ def prepare(
     if not np.all(np.isfinite(reference.x_ref_mm)):
         raise ValueError("reference.x_ref_mm contains NaN or infinite values")
     p = build_params(axis, friction, sensors, make_controller(controller))
-    x0 = reference.start_mm if initial_position_mm is None else initial_position_mm
+    lo, hi = axis.stroke_min_mm, axis.stroke_max_mm
+    if initial_position_mm is None:
+        if not lo <= reference.start_mm <= hi:
+            raise ValueError(f"reference starts at {reference.start_mm:g} mm, outside the stroke [{lo:g}, {hi:g}] mm")
+        x0 = reference.start_mm
+    else:
+        x0 = check_range("simulate", "initial_position_mm", initial_position_mm, lo, hi, unit="mm (the stroke)")
     return initial_state(p, x0), p
 
 
@@ -195,6 +211,8 @@ def simulate_batch(
     from the returned trajectories).
     """
     nb = len(references)
+    if nb == 0:
+        raise ValueError("simulate_batch: references is empty; pass at least one Reference")
 
     def per(x: Any) -> list[Any]:
         if isinstance(x, list):

@@ -37,10 +37,9 @@ def test_reference_checks():
     ref = pe.settling_move(1.0, hold_s=0.01)
     with pytest.raises(ValueError, match="control_period_s"):
         pe.simulate(ref, axis=pe.AxisParams(control_period_s=1e-3))
-    bad = pe.Reference(np.array([1.0, np.nan]), 5e-4)
     with pytest.raises(ValueError, match="NaN"):
-        pe.simulate(bad)
-    with pytest.raises(ValueError, match="position_mm"):
+        pe.Reference(np.array([1.0, np.nan]), 5e-4)  # refused where it is built
+    with pytest.raises(ValueError, match="simulate.initial_position_mm"):
         pe.simulate(ref, initial_position_mm=500.0)
 
 

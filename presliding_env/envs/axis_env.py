@@ -10,7 +10,7 @@ import numpy as np
 from gymnasium import spaces
 
 from .. import layout as L
-from .._validate import check_choice, check_range
+from .._validate import check_bool, check_choice, check_range
 from ..control import make_controller
 from ..friction import make_friction
 from ..moves import MoveDistribution
@@ -19,6 +19,8 @@ from ..references import Reference, paper_profile, settling_move
 from .episode import SUCCESS_HOLD_S, Episode, step_info  # noqa: F401  (SUCCESS_HOLD_S re-exported)
 from .kernels import EP_K, env_step, new_episode_array
 from .observation import OBS_LIMIT, OBS_NAMES, PRIVILEGED_NAMES, observation_table
+
+RESET_OPTIONS = ("distance_mm", "start_mm", "approach_mm", "params", "scenario")
 
 
 class PreslidingAxisEnv(gym.Env):
@@ -101,8 +103,8 @@ class PreslidingAxisEnv(gym.Env):
             "PreslidingAxisEnv", "max_residual_nm", max_residual_nm, 0.0, 1.9, low_open=True, unit="Nm"
         )
         self.task = check_choice("PreslidingAxisEnv", "task", task, ("settle", "profile"))
-        self.randomizer = make_randomizer(randomize)
-        self.privileged = bool(privileged)
+        self.randomizer = make_randomizer(randomize, self.friction, self.axis)
+        self.privileged = check_bool("PreslidingAxisEnv", "privileged", privileged)
         self.w_action = check_range("PreslidingAxisEnv", "w_action", w_action, 0.0, 100.0)
         self.w_rate = check_range("PreslidingAxisEnv", "w_rate", w_rate, 0.0, 100.0)
         self.w_overshoot = check_range("PreslidingAxisEnv", "w_overshoot", w_overshoot, 0.0, 100.0)
@@ -138,6 +140,9 @@ class PreslidingAxisEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
         options = dict(options or {})
+        unknown = set(options) - set(RESET_OPTIONS)
+        if unknown:
+            raise ValueError(f"reset options {sorted(unknown)} are unknown; known: {', '.join(RESET_OPTIONS)}")
         if "scenario" in options:  # benchmark harness: exact scenario
             sc = options["scenario"]
             axis, friction, sensors, ref = sc.axis, sc.friction, sc.sensors, sc.reference
@@ -161,6 +166,8 @@ class PreslidingAxisEnv(gym.Env):
     def step(self, action):
         a = action_value(action)
         e = self.episode
+        if e.state[L.END_STOP] != 0.0:
+            raise RuntimeError("step() after the episode terminated (end stop): call reset() first")
         k = int(e.scalars[EP_K])
         i = e.record_row()
         reward, terminated, reference_done = env_step(

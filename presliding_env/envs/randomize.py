@@ -36,27 +36,63 @@ KEYS = ("friction_scale", "inertia_scale", "backlash_mm", "noise_std_mm", "model
 
 
 class Randomizer:
-    def __init__(self, spec: dict[str, Any] | None) -> None:
+    """Draws per-episode plants from a spec; the whole spec is checked when it is built."""
+
+    def __init__(
+        self, spec: dict[str, Any] | None, friction: FrictionParams | None = None, axis: AxisParams | None = None
+    ) -> None:
         self.spec = dict(spec or {})
+        self.base_friction = friction or make_friction("2sep")
+        self.base_axis = axis or AxisParams()
         unknown = set(self.spec) - set(KEYS)
         if unknown:
             raise ValueError(f"randomize keys {sorted(unknown)} unknown; known: {list(KEYS)}")
         for k in KEYS[:-1]:
             if k in self.spec:
-                lo, hi = (float(x) for x in self.spec[k])
+                try:
+                    lo, hi = (float(x) for x in self.spec[k])
+                except (TypeError, ValueError):
+                    raise ValueError(f"randomize[{k!r}]={self.spec[k]!r} must be a pair (lo, hi)") from None
                 if not (np.isfinite(lo) and np.isfinite(hi) and 0 <= lo <= hi):
                     raise ValueError(f"randomize[{k!r}]=({lo}, {hi}) must be finite with 0 <= lo <= hi")
-        for m in self.spec.get("models", []):
-            make_friction(m)
+                self.spec[k] = (lo, hi)
+        if "models" in self.spec:
+            models = self.spec["models"]
+            if isinstance(models, (str, dict)) or not isinstance(models, (list, tuple)) or not models:
+                raise ValueError(f"randomize['models']={models!r} must be a non-empty list of friction models")
+            self.models = [make_friction(m) for m in models]
+        self._check_extremes()
+
+    def _check_extremes(self) -> None:
+        """Build the plant at both ends of every range, for every model: a draw can never fail."""
+        sp = self.spec
+        ends = {k: sp.get(k, (None, None)) for k in KEYS[:-1]}
+        models = getattr(self, "models", [self.base_friction])
+        base = self.base_axis
+        for k, (lo, hi) in ends.items():
+            for value in (lo, hi):
+                if value is None:
+                    continue
+                try:
+                    if k == "friction_scale":
+                        for m in models:
+                            m.scaled(force_scale=value, stiffness_scale=value)
+                    elif k == "inertia_scale":
+                        replace(
+                            base, motor_inertia=base.motor_inertia * value, table_inertia=base.table_inertia * value
+                        )
+                    elif k == "backlash_mm":
+                        replace(base, backlash_mm=value)
+                    elif k == "noise_std_mm":
+                        SensorParams(noise_std_mm=value)
+                except ValueError as exc:
+                    raise ValueError(f"randomize[{k!r}] end {value:g} gives an invalid plant: {exc}") from None
 
     def draw(
         self, rng: np.random.Generator, axis: AxisParams, friction: FrictionParams, sensors: SensorParams, fixed: Any
     ) -> tuple[AxisParams, FrictionParams, SensorParams, dict[str, Any]]:
         if fixed is not None:
-            f = dict(fixed)
-            axis = AxisParams(**f["axis"])
-            friction = make_friction(f["friction"])
-            sensors = SensorParams(**f["sensors"])
+            axis, friction, sensors = plant_from_info(fixed)
         elif self.spec:
             sp = self.spec
 
@@ -64,7 +100,7 @@ class Randomizer:
                 return float(rng.uniform(*sp[key])) if key in sp else default
 
             if "models" in sp:
-                friction = make_friction(str(rng.choice(sp["models"])))
+                friction = self.models[int(rng.choice(len(self.models)))]
             fs = u("friction_scale", 1.0)
             friction = friction.scaled(force_scale=fs, stiffness_scale=fs)
             ms = u("inertia_scale", 1.0)
@@ -79,11 +115,30 @@ class Randomizer:
         return axis, friction, sensors, info
 
 
-def make_randomizer(spec: str | dict[str, Any] | None) -> Randomizer:
+def plant_from_info(fixed: Any) -> tuple[AxisParams, FrictionParams, SensorParams]:
+    """The plant of ``info["params"]`` (reset option ``params``), with errors that name it."""
+    if not isinstance(fixed, dict) or set(fixed) != {"axis", "friction", "sensors"}:
+        got = sorted(fixed) if isinstance(fixed, dict) else type(fixed).__name__
+        raise ValueError(
+            f"reset options: params must be a dict with keys axis, friction, sensors (as in info['params']), got {got}"
+        )
+    for key in ("axis", "sensors"):
+        if not isinstance(fixed[key], dict):
+            raise ValueError(f"reset options: params[{key!r}] must be a dict of field values")
+    try:
+        return AxisParams(**fixed["axis"]), make_friction(fixed["friction"]), SensorParams(**fixed["sensors"])
+    except TypeError as exc:
+        raise ValueError(f"reset options: params: {exc}") from None
+
+
+def make_randomizer(
+    spec: str | dict[str, Any] | None, friction: FrictionParams | None = None, axis: AxisParams | None = None
+) -> Randomizer:
+    """A randomizer of ``spec`` around the env's ``friction`` and ``axis`` (checked at both range ends)."""
     if isinstance(spec, str):
         if spec not in PRESETS:
             raise ValueError(f"randomize={spec!r} is unknown; choose one of {list(PRESETS)} or pass a dict")
-        return Randomizer(PRESETS[spec])
+        return Randomizer(PRESETS[spec], friction, axis)
     if spec is not None and not isinstance(spec, dict):
         raise ValueError(f"randomize must be None, a preset name or a dict, got {type(spec).__name__}")
-    return Randomizer(spec)
+    return Randomizer(spec, friction, axis)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 from .base import FrictionParams
@@ -33,9 +34,13 @@ def make_friction(spec: str | FrictionParams | dict[str, Any] | None = "2sep") -
         return FRICTION_MODELS[key]()
     if isinstance(spec, dict):
         fields = dict(spec)
-        name = str(fields.pop("model", "2sep"))
-        cls = type(make_friction(name))
-        known = set(cls.__dataclass_fields__)
+        name = fields.pop("model", "2sep")
+        if not isinstance(name, str):
+            raise ValueError(
+                f"friction['model']={name!r} must be a model name, one of {', '.join(map(repr, FRICTION_MODELS))}"
+            )
+        cls = FRICTION_MODELS[name.lower()] if name.lower() in FRICTION_MODELS else type(make_friction(name))
+        known = {f.name for f in dataclasses.fields(cls)}
         unknown = set(fields) - known
         if unknown:
             raise ValueError(f"friction fields {sorted(unknown)} unknown for {name!r}; known: {sorted(known)}")

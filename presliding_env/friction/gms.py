@@ -70,6 +70,10 @@ class GMSParams(StribeckParams):
         s = object.__setattr__
         super().__post_init__()
         s(self, "c_nm_s", check_range(o, "c_nm_s", self.c_nm_s, 0.0, 1e6, low_open=True, unit="Nm/s"))
+        for name in ("alpha", "breakaway_mm"):
+            value = getattr(self, name)
+            if isinstance(value, (str, bytes)) or not hasattr(value, "__iter__"):
+                raise ValueError(f"{o}.{name} must be a sequence of 4..{MAX_ELEMENTS} numbers, got {value!r}")
         alpha = tuple(check_range(o, f"alpha[{i}]", a, 0.0, 1.0, low_open=True) for i, a in enumerate(self.alpha))
         brk = tuple(
             check_range(o, f"breakaway_mm[{i}]", b, 0.0, 10.0, low_open=True, unit="mm")
