@@ -1,4 +1,4 @@
-"""python -m agents {train,evaluate,compare,sweep,curves,ship} — learned residual compensators (see --help)."""
+"""python -m agents {train,evaluate,compare,sweep,curves,ship,convert} — learned residual compensators (see --help)."""
 
 from __future__ import annotations
 
@@ -14,23 +14,21 @@ os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 from presliding_env.benchmark import SUITES
 from presliding_env.cli_args import name_list, parse_seeds
 
-from .config import ALGOS, ConfigError
-
-DEFAULT_ENV = "PreslidingAxis-v0"
-
+from .config import ALGOS, DEFAULT_ENV, MAX_STEPS, ConfigError
 
 parse_suites = name_list(SUITES, "suite(s)")
 parse_algos = name_list(ALGOS, "algo(s)")
 
 
 def positive_int(text: str) -> int:
+    """A whole number in [1, 1e12] ('1e5' allowed; 'inf', '2.5', 'abc' are errors)."""
     try:
-        v = int(float(text))
+        f = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"{text!r} must be ≥ 1")
-    return v
+    if not (1 <= f <= MAX_STEPS) or f != int(f):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a whole number from 1 to {MAX_STEPS:.0e}")
+    return int(f)
 
 
 def _threads(n: int | None) -> None:
@@ -47,10 +45,15 @@ def cmd_train(args: argparse.Namespace) -> int:
 
     from .train import train
 
-    if args.env.split(":", 1)[-1] not in gym.registry:
+    if args.env is not None and args.env.split(":", 1)[-1] not in gym.registry:
         raise ConfigError(f"--env {args.env!r} is not a registered presliding_env id")
+    if args.resume and args.out is None:
+        raise ConfigError("--resume needs the run's --out")
     _threads(args.threads)
-    out = args.out or Path("runs") / f"{args.algo}-{args.env.split(':')[-1]}-seed{args.seed}"
+    out = (
+        args.out
+        or Path("runs") / f"{args.algo or 'sac'}-{(args.env or DEFAULT_ENV).split(':')[-1]}-seed{args.seed or 0}"
+    )
     run_dir = train(
         args.algo,
         args.env,
@@ -102,8 +105,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             runs.append(out)
             cmd = [sys.executable, "-m", "agents", "train", "--algo", algo, "--env", args.env, "--seed", str(seed)]
             cmd += ["--timesteps", str(args.timesteps), "--out", str(out), "--threads", "1", "--no-progress"]
-            cmd += ["--resume"] if (out / "config.json").exists() else []
-            if args.hyperparams:
+            resuming = (out / "config.json").exists()
+            cmd += ["--resume"] if resuming else []
+            if args.hyperparams and not resuming:
                 cmd += ["--hyperparams", *args.hyperparams]
             out.mkdir(parents=True, exist_ok=True)
             log = (out / "train.log").open("a")
@@ -127,7 +131,7 @@ def cmd_ship(args: argparse.Namespace) -> int:
 
     from .zoo import ship
 
-    dest = ship(args.run, args.name, use_best=not args.final)
+    dest = ship(args.run, args.name, use_best=not args.final, force=args.force)
     evaluation = __import__("json").loads((dest / "evaluation.json").read_text())
     for suite, ev in evaluation.items():
         print(format_table(ev["summary"], f"suite={suite}") + "\n")
@@ -135,9 +139,20 @@ def cmd_ship(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_convert(args: argparse.Namespace) -> int:
+    from .model_io import convert_legacy_vecnormalize
+
+    for path in convert_legacy_vecnormalize(args.run):
+        print(f"wrote {path} (you may delete the .pkl)")
+    return 0
+
+
 def cmd_curves(args: argparse.Namespace) -> int:
     from .curves import plot_learning_curves
 
+    missing = [str(r) for r in args.runs if not (r / "evaluations.jsonl").exists()]
+    if missing:
+        raise FileNotFoundError(f"no training run (evaluations.jsonl) in {', '.join(missing)}")
     plot_learning_curves(args.runs, args.out)
     print(f"wrote {args.out}")
     return 0
@@ -156,14 +171,14 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
 
     t = sub.add_parser("train", help="train a residual agent (SB3) with checkpoints, tensorboard, evaluation")
-    t.add_argument("--algo", choices=ALGOS, default="sac", help="algorithm (default sac)")
-    t.add_argument("--env", default=DEFAULT_ENV, help=f"registered env id (default {DEFAULT_ENV})")
+    t.add_argument("--algo", choices=ALGOS, help="algorithm (default sac; with --resume: the run's)")
+    t.add_argument("--env", help=f"registered env id (default {DEFAULT_ENV}; with --resume: the run's)")
     t.add_argument("--env-kwargs", nargs="*", default=[], metavar="K=V", help="env keyword overrides (YAML values)")
     t.add_argument(
         "--hyperparams", nargs="*", default=[], metavar="K=V", help="override keys of agents/configs/<algo>.yml"
     )
     t.add_argument("--timesteps", type=positive_int, help="total env steps (default: config n_timesteps)")
-    t.add_argument("--seed", type=int, default=0, help="seed of model and envs (default 0)")
+    t.add_argument("--seed", type=int, help="seed of model and envs (default 0; with --resume: the run's)")
     t.add_argument("--n-envs", type=positive_int, help="parallel envs in the native vector env (default: config)")
     t.add_argument("--out", type=Path, help="run directory (default runs/<algo>-<env>-seed<seed>)")
     t.add_argument("--resume", action="store_true", help="continue the run in --out from its last checkpoint")
@@ -202,7 +217,12 @@ def build_parser() -> argparse.ArgumentParser:
     z.add_argument("--run", type=Path, required=True, help="run directory")
     z.add_argument("--name", required=True, help="zoo entry name")
     z.add_argument("--final", action="store_true", help="ship model.zip rather than best_model.zip")
+    z.add_argument("--force", action="store_true", help="replace an existing zoo entry of that name")
     z.set_defaults(func=cmd_ship)
+
+    v = sub.add_parser("convert", help="convert a trusted older run's vecnormalize.pkl (a pickle) to vecnormalize.npz")
+    v.add_argument("run", type=Path, help="run or zoo directory whose .pkl files you trust")
+    v.set_defaults(func=cmd_convert)
 
     k = sub.add_parser("curves", help="learning curves (settling time and return vs steps) of training runs")
     k.add_argument("runs", nargs="+", type=Path, help="run directories; runs of one algo are grouped over seeds")
@@ -214,9 +234,16 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     from .model_io import AgentLoadError
+    from .train import TrainingInterrupted
 
     try:
         return int(args.func(args))
+    except TrainingInterrupted as exc:
+        print(str(exc), file=sys.stderr)
+        return exc.exit_code
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
     except (ConfigError, AgentLoadError, FileNotFoundError, FileExistsError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -22,6 +22,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from presliding_env.benchmark import evaluate, make_suite, summarize
 
 from .model_io import POLICY_ENV_KEYS, VECNORM_FILE, FrozenPolicy
+from .safe_io import atomic_write, save_vecnormalize
 
 EVAL_FILE = "evaluations.jsonl"
 EVAL_SEED = 1000  # scenario draw of the training evaluation (the benchmark uses seed 0)
@@ -91,9 +92,9 @@ class SettlingEvalCallback(BaseCallback):
         key = score_key(summary)
         if self.best is None or key > self.best:
             self.best = key
-            self.model.save(self.run_dir / "best_model.zip")
+            atomic_write(self.run_dir / "best_model.zip", lambda tmp: self.model.save(tmp))
             if vec_norm is not None:
-                vec_norm.save(str(self.run_dir / ("best_" + VECNORM_FILE)))
+                save_vecnormalize(vec_norm, self.run_dir / ("best_" + VECNORM_FILE))
         if self.verbose:
             print(
                 f"eval @ {self.num_timesteps}: settled {100 * summary['fraction_settled']:.0f}%, "

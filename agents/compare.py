@@ -90,7 +90,7 @@ def run_compare(
     if json_path is not None:
         allrec = [dict(r, suite=s) for s, rs in by_suite.items() for r in rs]
         summary = [dict(x, suite=s) for s, rs in by_suite.items() for x in summarize(rs)]
-        write_json(json_path, allrec, summary)
+        echo(write_json(json_path, allrec, summary))
     if plot_path is not None:
-        plot_settling_panels(plot_path, {f"suite {s}": rs for s, rs in by_suite.items()})
+        echo(plot_settling_panels(plot_path, {f"suite {s}": rs for s, rs in by_suite.items()}))
     return by_suite

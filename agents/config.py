@@ -8,6 +8,9 @@ A config entry mixes run settings (``RUN_KEYS``) with keyword arguments of the S
 from __future__ import annotations
 
 import copy
+import difflib
+import inspect
+import math
 from pathlib import Path
 from typing import Any
 
@@ -15,7 +18,18 @@ import yaml
 
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
 ALGOS = ("sac", "td3", "ppo", "tqc")
-RUN_KEYS = ("n_timesteps", "n_envs", "normalize", "max_episode_steps", "env_kwargs", "eval_freq", "checkpoint_freq")
+DEFAULT_ENV = "PreslidingAxis-v0"
+RUN_KEYS = (
+    "n_timesteps",
+    "n_envs",
+    "normalize",
+    "max_episode_steps",
+    "env_kwargs",
+    "eval_freq",
+    "checkpoint_freq",
+    "keep_checkpoints",
+)
+MAX_STEPS = 10**12
 
 
 class ConfigError(ValueError):
@@ -71,11 +85,42 @@ def load_config(algo: str, env_id: str, overrides: list[str] | None = None, env_
     run.setdefault("normalize", True)
     run.setdefault("eval_freq", 10_000)
     run.setdefault("checkpoint_freq", 10_000)
+    run.setdefault("keep_checkpoints", 3)
+    run.setdefault("max_episode_steps", None)
+    if not isinstance(run["env_kwargs"] if "env_kwargs" in run else {}, (dict, type(None))):
+        raise ConfigError(f"env_kwargs={run['env_kwargs']!r} must be a mapping of env keyword arguments")
     run["env_kwargs"] = dict(run.get("env_kwargs") or {})
     for text in env_overrides or []:
         k, v = parse_override(text)
         run["env_kwargs"][k] = v
-    for k in ("n_timesteps", "n_envs", "eval_freq", "checkpoint_freq"):
-        if not isinstance(run[k], int) or run[k] < 1:
-            raise ConfigError(f"{k}={run[k]!r} must be a positive integer")
+    for k in ("n_timesteps", "n_envs", "eval_freq", "checkpoint_freq", "keep_checkpoints"):
+        if isinstance(run[k], bool) or not isinstance(run[k], int) or not 1 <= run[k] <= MAX_STEPS:
+            raise ConfigError(f"{k}={run[k]!r} must be a positive integer (at most {MAX_STEPS:.0e})")
+    if not isinstance(run["normalize"], bool):
+        raise ConfigError(f"normalize={run['normalize']!r} must be true or false")
+    mes = run["max_episode_steps"]
+    if mes is not None and (isinstance(mes, bool) or not isinstance(mes, int) or mes < 1):
+        raise ConfigError(f"max_episode_steps={mes!r} must be a positive integer or null")
+    check_algo_kwargs(algo, entry)
     return run, entry
+
+
+def check_algo_kwargs(algo: str, kwargs: dict[str, Any]) -> None:
+    """Every key is a run setting or an argument of the SB3 class; numbers are numbers."""
+    cls = algo_class(algo)
+    params = inspect.signature(cls.__init__).parameters
+    allowed = set(params) - {"self", "env", "_init_setup_model"}
+    for key, value in kwargs.items():
+        if key not in allowed:
+            close = difflib.get_close_matches(key, sorted(allowed | set(RUN_KEYS)), n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise ConfigError(f"hyperparameter {key!r} is not a {cls.__name__} argument nor a run setting{hint}")
+        default = params[key].default
+        numeric = isinstance(default, (int, float)) and not isinstance(default, bool)
+        if numeric or key == "learning_rate":
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                if key == "train_freq" and isinstance(value, (list, tuple)):
+                    continue
+                raise ConfigError(f"hyperparameter {key}={value!r} must be a finite number")
+        if isinstance(default, bool) and not isinstance(value, bool):
+            raise ConfigError(f"hyperparameter {key}={value!r} must be true or false")

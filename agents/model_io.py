@@ -1,15 +1,16 @@
 """Saving and loading trained agents: model zip + VecNormalize statistics + config.json.
 
-A run or zoo directory holds ``model.zip`` (or ``best_model.zip``), ``vecnormalize.pkl``
+A run or zoo directory holds ``model.zip`` (or ``best_model.zip``), ``vecnormalize.npz``
 (if observations were normalized) and ``config.json`` (algo, env id, env kwargs, the exact
 hyperparameters, package versions, the command).  :func:`load_agent` turns it into an object
-with SB3's ``predict`` that :func:`presliding_env.benchmark.evaluate` accepts.
+with SB3's ``predict`` that :func:`presliding_env.benchmark.evaluate` accepts.  Loading runs
+no code from the files (:mod:`agents.safe_io`); a pickled ``vecnormalize.pkl`` of an older
+release is refused, and ``python -m agents convert RUN`` converts it once you trust it.
 """
 
 from __future__ import annotations
 
 import json
-import pickle
 import platform
 import sys
 from importlib import metadata
@@ -21,7 +22,8 @@ import numpy as np
 from .config import ALGOS, algo_class
 
 CONFIG_FILE = "config.json"
-VECNORM_FILE = "vecnormalize.pkl"
+VECNORM_FILE = "vecnormalize.npz"
+LEGACY_VECNORM = "vecnormalize.pkl"
 MODEL_FILES = ("model.zip", "best_model.zip")
 # env kwargs that shape what the policy sees and does; randomization and episode length do not
 POLICY_ENV_KEYS = (
@@ -121,40 +123,77 @@ def load_agent(path: str | Path, name: str | None = None, env_id: str | None = N
         config = json.loads(cfg_file.read_text())
         algo = config["algo"]
         trained_on = config["env_id"]
-    except (json.JSONDecodeError, KeyError) as exc:
-        raise AgentLoadError(f"{cfg_file} is not a valid agent config ({exc})") from None
+        if not isinstance(algo, str) or not isinstance(trained_on, str):
+            raise TypeError("algo and env_id must be strings")
+    except (json.JSONDecodeError, KeyError, TypeError, UnicodeDecodeError) as exc:
+        raise AgentLoadError(f"{cfg_file} is not a valid agent config ({type(exc).__name__}: {exc})") from None
     if algo not in ALGOS:
         raise AgentLoadError(f"{cfg_file}: algo {algo!r} is not one of {', '.join(ALGOS)}")
     if env_id is not None and env_id.split(":", 1)[-1] != trained_on.split(":", 1)[-1]:
         raise AgentLoadError(f"model {model_file} was trained on {trained_on}, not on {env_id}")
-    try:
-        model = algo_class(algo).load(model_file, device="cpu")
-    except Exception as exc:  # SB3 raises many kinds for a broken zip
-        raise AgentLoadError(f"cannot load {model_file} as a {algo.upper()} model: {exc}") from None
-    normalizer = None
-    vn_file = run_dir / VECNORM_FILE
-    if model_file.name.startswith("best_") and (run_dir / ("best_" + VECNORM_FILE)).exists():
-        vn_file = run_dir / ("best_" + VECNORM_FILE)
-    if config.get("normalize", False):
-        if not vn_file.exists():
-            raise AgentLoadError(f"{run_dir} lacks {VECNORM_FILE}, which this model was trained with")
-        with vn_file.open("rb") as fh:
-            normalizer = pickle.load(fh)
-        normalizer.training = False
-        normalizer.norm_reward = False
-    agent = Agent(model, normalizer, config, name or config.get("name") or run_dir.name)
-    _check_spaces(agent, model_file)
-    return agent
-
-
-def _check_spaces(agent: Agent, model_file: Path) -> None:
     from presliding_env.envs.axis_env import PreslidingAxisEnv
 
-    env = PreslidingAxisEnv(**agent.env_kwargs)
-    if agent.model.observation_space.shape != env.observation_space.shape:
+    from .safe_io import ObsNormalizer, UnsafeFileError, load_model, serialized_keys
+
+    env_kwargs = {**_registered_kwargs(trained_on), **(config.get("env_kwargs") or {})}
+    env = PreslidingAxisEnv(**{k: v for k, v in env_kwargs.items() if k in POLICY_ENV_KEYS})
+    hyperparams = config.get("hyperparams") or {}
+    try:
+        serialized_keys(model_file)  # a readable SB3 zip at all?
+        model = load_model(
+            algo_class(algo), model_file, hyperparams, env.observation_space, env.action_space, device="cpu"
+        )
+    except UnsafeFileError as exc:
+        raise AgentLoadError(f"cannot load {model_file} as a {algo.upper()} model: {exc}") from None
+    except Exception as exc:  # SB3 raises many kinds for a broken zip or mismatched spaces
         raise AgentLoadError(
-            f"{model_file}: model observations have shape {agent.model.observation_space.shape}, "
+            f"cannot load {model_file} as a {algo.upper()} model: {type(exc).__name__}: {exc}"
+        ) from None
+    _check_spaces(model, env, model_file)
+    normalizer = None
+    prefix = "best_" if model_file.name.startswith("best_") and (run_dir / ("best_" + VECNORM_FILE)).exists() else ""
+    vn_file = run_dir / (prefix + VECNORM_FILE)
+    if config.get("normalize", False):
+        if not vn_file.exists():
+            if (run_dir / (prefix + LEGACY_VECNORM)).exists():
+                raise AgentLoadError(
+                    f"{run_dir / (prefix + LEGACY_VECNORM)} is a pickle, which runs code when loaded; this "
+                    f"version reads {VECNORM_FILE} only. If you trust the file: python -m agents convert {run_dir}"
+                )
+            raise AgentLoadError(f"{run_dir} lacks {VECNORM_FILE}, which this model was trained with")
+        try:
+            normalizer = ObsNormalizer.load(vn_file)
+        except UnsafeFileError as exc:
+            raise AgentLoadError(str(exc)) from None
+        if normalizer.mean.shape != env.observation_space.shape:
+            raise AgentLoadError(
+                f"{vn_file}: statistics of {normalizer.mean.shape} observations, "
+                f"the env gives {env.observation_space.shape}"
+            )
+    return Agent(model, normalizer, config, name or config.get("name") or run_dir.name)
+
+
+def _check_spaces(model: Any, env: Any, model_file: Path) -> None:
+    if model.policy.observation_space.shape != env.observation_space.shape:
+        raise AgentLoadError(
+            f"{model_file}: model observations have shape {model.policy.observation_space.shape}, "
             f"the env gives {env.observation_space.shape} (different observation options or package version)"
         )
-    if agent.model.action_space.shape != env.action_space.shape:
-        raise AgentLoadError(f"{model_file}: model actions have shape {agent.model.action_space.shape}, env (1,)")
+
+
+def convert_legacy_vecnormalize(run_dir: Path) -> list[Path]:
+    """Unpickle a run's ``*vecnormalize.pkl`` (trusted by the caller) into ``*vecnormalize.npz``."""
+    import pickle
+
+    from .safe_io import save_vecnormalize
+
+    written = []
+    for pkl in sorted(Path(run_dir).glob("*" + LEGACY_VECNORM)):
+        with pkl.open("rb") as fh:
+            vec_norm = pickle.load(fh)  # the one deliberate unpickling: the user vouched for the file
+        dest = pkl.with_name(pkl.name.replace(LEGACY_VECNORM, VECNORM_FILE))
+        save_vecnormalize(vec_norm, dest)
+        written.append(dest)
+    if not written:
+        raise AgentLoadError(f"{run_dir} holds no {LEGACY_VECNORM} to convert")
+    return written

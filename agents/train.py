@@ -2,59 +2,44 @@
 
 A run directory holds::
 
-    config.json              algo, env id, run settings, hyperparameters, versions, command
-    checkpoints/             rl_model_<steps>_steps.zip (+ _replay_buffer_, _vecnormalize_)
-    tb/                      tensorboard logs (SB3 logger, plus eval/* settling metrics)
-    evaluations.jsonl        periodic benchmark evaluations (learning curve)
-    best_model.zip, best_vecnormalize.pkl    best evaluation so far
-    model.zip, vecnormalize.pkl              final model
+    config.json                 algo, env id, run settings, hyperparameters, versions, command
+    checkpoints/<steps>/        model.zip, vecnormalize.npz, replay_buffer.npz, COMPLETE
+    tb/                         tensorboard logs (SB3 logger, plus eval/* settling metrics)
+    evaluations.jsonl           periodic benchmark evaluations (learning curve)
+    best_model.zip, best_vecnormalize.npz    best evaluation so far
+    model.zip, vecnormalize.npz              final model
 
-``resume=True`` continues from the newest complete checkpoint: model, replay buffer and
-VecNormalize statistics are restored and only the steps since that checkpoint are redone.
+Everything is validated before the run directory is made; a run that fails before its
+first checkpoint leaves no directory behind.  ``resume=True`` continues from the newest
+checkpoint that verifies and loads (model, replay buffer, VecNormalize statistics); only
+the steps since then are redone.  SIGINT (Ctrl-C) and SIGTERM stop at the next step, save a
+checkpoint and raise :class:`TrainingInterrupted` (exit status 130 / 143 in the CLI).
 """
 
 from __future__ import annotations
 
 import copy
+import inspect
 import json
-import re
-import zipfile
-from dataclasses import dataclass
+import shutil
+import signal
 from pathlib import Path
 from typing import Any
 
-from .config import algo_class, load_config
+from .checkpoints import AtomicCheckpointCallback, Checkpoint, StopOnSignal, find_checkpoints, verify
+from .config import DEFAULT_ENV, ConfigError, algo_class, load_config
 from .model_io import VECNORM_FILE, write_config
+from .safe_io import atomic_write, load_model, load_replay_buffer, restore_vecnormalize, save_vecnormalize
 
-CKPT_PREFIX = "rl_model"
 OFF_POLICY = ("sac", "td3", "tqc")
 
 
-@dataclass
-class Checkpoint:
-    steps: int
-    model: Path
-    replay_buffer: Path | None
-    vecnormalize: Path | None
+class TrainingInterrupted(Exception):
+    """Training stopped by a signal after saving a checkpoint; ``exit_code`` is 128 + signal."""
 
-
-def find_checkpoint(run_dir: Path, off_policy: bool, normalize: bool) -> Checkpoint | None:
-    """Newest checkpoint whose files are all present and whose zip is intact."""
-    ck_dir = run_dir / "checkpoints"
-    if not ck_dir.exists():
-        return None
-    found = []
-    for f in ck_dir.glob(f"{CKPT_PREFIX}_*_steps.zip"):
-        m = re.fullmatch(rf"{CKPT_PREFIX}_(\d+)_steps\.zip", f.name)
-        if m:
-            found.append((int(m.group(1)), f))
-    for steps, f in sorted(found, reverse=True):
-        rb = ck_dir / f"{CKPT_PREFIX}_replay_buffer_{steps}_steps.pkl"
-        vn = ck_dir / f"{CKPT_PREFIX}_vecnormalize_{steps}_steps.pkl"
-        if not zipfile.is_zipfile(f) or (off_policy and not rb.exists()) or (normalize and not vn.exists()):
-            continue
-        return Checkpoint(steps, f, rb if off_policy else None, vn if normalize else None)
-    return None
+    def __init__(self, message: str, exit_code: int) -> None:
+        super().__init__(message)
+        self.exit_code = exit_code
 
 
 def _materialize(kwargs: dict[str, Any]) -> dict[str, Any]:
@@ -79,30 +64,101 @@ def _drop_evaluations_after(run_dir: Path, steps: int) -> None:
         log.write_text("".join(r + "\n" for r in rows))
 
 
+def env_kwargs_for(env_id: str, run: dict[str, Any]) -> dict[str, Any]:
+    kwargs = dict(run["env_kwargs"])
+    if run.get("max_episode_steps"):
+        kwargs["max_episode_steps"] = run["max_episode_steps"]
+    return kwargs
+
+
+def check_env_kwargs(env_id: str, run: dict[str, Any]) -> None:
+    """Build one env of the run: unknown names and bad values fail here, before any folder."""
+    import gymnasium as gym
+
+    import presliding_env  # noqa: F401
+    from presliding_env.envs.axis_env import PreslidingAxisEnv
+
+    key = env_id.split(":", 1)[-1]
+    if key not in gym.registry:
+        raise ConfigError(f"--env {env_id!r} is not a registered presliding_env id")
+    known = set(inspect.signature(PreslidingAxisEnv.__init__).parameters) - {"self"}
+    unknown = sorted(set(run["env_kwargs"]) - known)
+    if unknown:
+        raise ConfigError(f"--env-kwargs {unknown} unknown; known: {', '.join(sorted(known))}")
+    try:
+        PreslidingAxisEnv(**{**gym.spec(key).kwargs, **run["env_kwargs"]})
+    except (ValueError, TypeError) as exc:
+        raise ConfigError(f"--env-kwargs: {exc}") from None
+
+
 def make_training_env(env_id: str, n_envs: int, run: dict[str, Any], seed: int, vecnormalize: Path | None = None):
     """Native vector env as an SB3 VecEnv, with VecMonitor and (optionally) VecNormalize."""
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
     from presliding_env.sb3 import SB3VecEnv
 
-    kwargs = dict(run["env_kwargs"])
-    if run.get("max_episode_steps"):
-        kwargs["max_episode_steps"] = run["max_episode_steps"]
-    venv = VecMonitor(SB3VecEnv(env_id, n_envs=n_envs, **kwargs))
+    venv = VecMonitor(SB3VecEnv(env_id, n_envs=n_envs, **env_kwargs_for(env_id, run)))
     venv.seed(seed)
     if vecnormalize is not None:
-        return VecNormalize.load(str(vecnormalize), venv)
+        return restore_vecnormalize(vecnormalize, venv)
     if run["normalize"]:
         return VecNormalize(venv, norm_obs=True, norm_reward=False, clip_obs=10.0)
     return venv
 
 
+def _resume_settings(
+    out: Path, algo: str | None, env_id: str | None, seed: int | None, n_envs: int | None, hyperparams, env_kwargs
+) -> dict[str, Any]:
+    cfg_file = out / "config.json"
+    if not cfg_file.exists():
+        raise FileNotFoundError(f"--resume: {out} has no config.json to resume from")
+    try:
+        saved = json.loads(cfg_file.read_text())
+        fields = (saved["algo"], saved["env_id"], saved["seed"], saved["run"], saved["hyperparams"])
+    except (json.JSONDecodeError, KeyError, TypeError):
+        raise ConfigError(f"--resume: {cfg_file} is not a presliding-env run config") from None
+    conflicts = []
+    for flag, given, was in (
+        ("--algo", algo, fields[0]),
+        ("--env", env_id, fields[1]),
+        ("--seed", seed, fields[2]),
+        ("--n-envs", n_envs, fields[3]["n_envs"]),
+    ):
+        if given is not None and given != was:
+            conflicts.append(f"{flag} {given} (the run has {was})")
+    if hyperparams:
+        conflicts.append("--hyperparams")
+    if env_kwargs:
+        conflicts.append("--env-kwargs")
+    if conflicts:
+        raise ConfigError(
+            f"--resume continues {out} with its own settings; it cannot change {', '.join(conflicts)}. "
+            "Drop those flags, or start a new run with another --out"
+        )
+    return saved
+
+
+def _load_checkpoint(cls: Any, ck: Checkpoint, env_id: str, run: dict[str, Any], seed: int, algo_kwargs, out: Path):
+    env = make_training_env(env_id, run["n_envs"], run, seed + ck.steps, ck.vecnormalize)
+    try:
+        model = load_model(
+            cls, ck.model, algo_kwargs, env.observation_space, env.action_space, env=env, device="cpu",
+            tensorboard_log=str(out / "tb"),
+        )  # fmt: skip
+        if ck.replay_buffer is not None:
+            load_replay_buffer(model, ck.replay_buffer)
+    except BaseException:
+        env.close()
+        raise
+    return env, model
+
+
 def train(
-    algo: str,
-    env_id: str,
+    algo: str | None,
+    env_id: str | None,
     out: Path,
     timesteps: int | None = None,
-    seed: int = 0,
+    seed: int | None = None,
     n_envs: int | None = None,
     hyperparams: list[str] | None = None,
     env_kwargs: list[str] | None = None,
@@ -111,80 +167,108 @@ def train(
     eval_suite_size: str = "reduced",
     verbose: int = 0,
 ) -> Path:
-    """Train and save; returns the run directory.  See the module docstring for its layout."""
-    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
+    """Train and save; returns the run directory.  See the module docstring for its layout.
 
-    from .callbacks import SettlingEvalCallback
-
+    ``algo``, ``env_id``, ``seed`` and ``n_envs`` default to "sac", ``PreslidingAxis-v0``, 0 and
+    the config's; with ``resume`` they default to the run's and may not differ from it.
+    """
     out = Path(out)
-    cfg_file = out / "config.json"
     if resume:
-        if not cfg_file.exists():
-            raise FileNotFoundError(f"--resume: {out} has no config.json to resume from")
-        saved = json.loads(cfg_file.read_text())
+        saved = _resume_settings(out, algo, env_id, seed, n_envs, hyperparams, env_kwargs)
         algo, env_id, seed = saved["algo"], saved["env_id"], saved["seed"]
         run, algo_kwargs = saved["run"], saved["hyperparams"]
         if timesteps is not None:
             run["n_timesteps"] = timesteps
     else:
-        if cfg_file.exists():
+        algo, env_id, seed = algo or "sac", env_id or DEFAULT_ENV, 0 if seed is None else seed
+        if (out / "config.json").exists():
             raise FileExistsError(f"{out} already holds a run; use --resume or another --out")
         run, algo_kwargs = load_config(algo, env_id, hyperparams, env_kwargs)
         if timesteps is not None:
             run["n_timesteps"] = timesteps
         if n_envs is not None:
             run["n_envs"] = n_envs
+    check_env_kwargs(env_id, run)
     cls = algo_class(algo)
+    created = not out.exists()
     out.mkdir(parents=True, exist_ok=True)
+    try:
+        return _train(cls, algo, env_id, out, seed, run, algo_kwargs, resume, progress_bar, eval_suite_size, verbose)
+    except TrainingInterrupted:
+        raise
+    except BaseException:
+        if created and not find_checkpoints(out):
+            shutil.rmtree(out, ignore_errors=True)
+        raise
+
+
+def _train(cls, algo, env_id, out, seed, run, algo_kwargs, resume, progress_bar, eval_suite_size, verbose) -> Path:
+    from stable_baselines3.common.callbacks import CallbackList
+
+    from .callbacks import SettlingEvalCallback
+
     off_policy = algo in OFF_POLICY
-    ckpt = find_checkpoint(out, off_policy, run["normalize"]) if resume else None
+    env: Any = None
+    model: Any = None
+    start = 0
     if resume:
-        _drop_evaluations_after(out, ckpt.steps if ckpt else 0)
-    env = make_training_env(
-        env_id, run["n_envs"], run, seed + (ckpt.steps if ckpt else 0), ckpt.vecnormalize if ckpt else None
-    )
-    if ckpt is not None:
-        print(f"resuming {out} from its checkpoint at {ckpt.steps} steps")
-        model = cls.load(ckpt.model, env=env, device="cpu", tensorboard_log=str(out / "tb"))
-        if ckpt.replay_buffer is not None:
-            model.load_replay_buffer(ckpt.replay_buffer)
-    else:
+        for ck in find_checkpoints(out):
+            why = verify(ck.folder)
+            if why is None:
+                try:
+                    env, model = _load_checkpoint(cls, ck, env_id, run, seed, algo_kwargs, out)
+                except Exception as exc:  # a checkpoint that verifies but does not load: try the next
+                    why = f"does not load ({type(exc).__name__}: {exc})"
+            if why is not None:
+                print(f"skipping checkpoint {ck.folder}: {why}")
+                continue
+            start = ck.steps
+            print(f"resuming {out} from its checkpoint at {ck.steps} steps ({ck.folder})")
+            break
+        else:
+            print(f"no usable checkpoint in {out}/checkpoints: starting from step 0")
+        _drop_evaluations_after(out, start)
+    if model is None:
+        env = make_training_env(env_id, run["n_envs"], run, seed)
         model = cls(
-            env=env,
-            seed=seed,
-            device="cpu",
-            tensorboard_log=str(out / "tb"),
-            verbose=verbose,
+            env=env, seed=seed, device="cpu", tensorboard_log=str(out / "tb"), verbose=verbose,
             **_materialize(algo_kwargs),
-        )
+        )  # fmt: skip
     info = {"algo": algo, "env_id": env_id, "seed": seed, "run": run, "hyperparams": algo_kwargs}
     info.update(normalize=run["normalize"], env_kwargs=run["env_kwargs"], name=out.name)
     write_config(out, info)
     per_env = max(1, run["n_envs"])
+    checkpoints = AtomicCheckpointCallback(
+        out, max(1, run["checkpoint_freq"] // per_env) * per_env, run["keep_checkpoints"], off_policy
+    )
+    stopper = StopOnSignal()
     callbacks = CallbackList(
         [
-            CheckpointCallback(
-                save_freq=max(1, run["checkpoint_freq"] // per_env),
-                save_path=str(out / "checkpoints"),
-                name_prefix=CKPT_PREFIX,
-                save_replay_buffer=off_policy,
-                save_vecnormalize=run["normalize"],
-            ),
+            checkpoints,
             SettlingEvalCallback(out, run["env_kwargs"], run["eval_freq"], size=eval_suite_size, verbose=verbose),
+            stopper,
         ]
     )
     remaining = run["n_timesteps"] - model.num_timesteps
     if remaining > 0:
-        model.learn(
-            remaining,
-            callback=callbacks,
-            progress_bar=progress_bar,
-            reset_num_timesteps=ckpt is None,
-            tb_log_name=algo,
+        stopper.install()
+        try:
+            model.learn(remaining, callback=callbacks, progress_bar=progress_bar, reset_num_timesteps=start == 0,
+                        tb_log_name=algo)  # fmt: skip
+        finally:
+            stopper.restore()
+    if stopper.signal_received is not None:
+        ck = checkpoints.save_now()
+        env.close()
+        name = signal.Signals(stopper.signal_received).name
+        raise TrainingInterrupted(
+            f"{name}: stopped at {ck.steps} steps and saved {ck.folder}; resume with: "
+            f"python -m agents train --out {out} --resume",
+            128 + stopper.signal_received,
         )
-    model.save(out / "model.zip")
+    atomic_write(out / "model.zip", lambda tmp: model.save(tmp))
     vec_norm = model.get_vec_normalize_env()
     if vec_norm is not None:
-        vec_norm.save(str(out / VECNORM_FILE))
+        save_vecnormalize(vec_norm, out / VECNORM_FILE)
     env.close()
     return out

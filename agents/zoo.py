@@ -1,6 +1,6 @@
 """Ship a trained run into ``agents/zoo/<name>/`` (``python -m agents ship``).
 
-A zoo entry holds ``model.zip``, ``vecnormalize.pkl`` (if used), ``config.json`` (the run's,
+A zoo entry holds ``model.zip``, ``vecnormalize.npz`` (if used), ``config.json`` (the run's,
 with the chosen checkpoint), ``train_command.txt`` and ``evaluation.json`` — the benchmark
 records and summaries of the shipped model next to P-PI and P-PI-FFFO on every suite.
 """
@@ -8,6 +8,7 @@ records and summaries of the shipped model next to P-PI and P-PI-FFFO on every s
 from __future__ import annotations
 
 import json
+import re
 import shutil
 from pathlib import Path
 
@@ -39,11 +40,34 @@ def train_command(cfg: dict, name: str) -> str:
     return cmd + f" --out runs/{name}"
 
 
-def ship(run_dir: Path, name: str, use_best: bool = True, seeds: tuple[int, ...] = (0,), zoo: Path = ZOO_DIR) -> Path:
+NAME_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,63}")
+
+
+def check_name(name: str) -> str:
+    """A zoo entry name: letters, digits, '.', '_', '-' (no path), at most 64 characters."""
+    if not NAME_PATTERN.fullmatch(name) or name in (".", ".."):
+        raise ValueError(f"--name {name!r} must be a plain name (letters, digits, '.', '_', '-'), not a path")
+    return name
+
+
+def ship(
+    run_dir: Path,
+    name: str,
+    use_best: bool = True,
+    seeds: tuple[int, ...] = (0,),
+    zoo: Path = ZOO_DIR,
+    force: bool = False,
+) -> Path:
+    """Copy a run's model into ``zoo/<name>/`` and evaluate it; an existing entry needs ``force``."""
     run_dir = Path(run_dir)
+    dest = zoo / check_name(name)
+    if dest.exists() and not force:
+        raise FileExistsError(f"zoo entry {dest} exists; pass --force to replace it")
     model_file = find_model_file(run_dir, prefer_best=use_best)
-    dest = zoo / name
-    dest.mkdir(parents=True, exist_ok=True)
+    load_agent(run_dir, prefer_best=use_best)  # refuse a broken run before touching the zoo
+    if dest.exists():
+        shutil.rmtree(dest)
+    dest.mkdir(parents=True)
     shutil.copy(model_file, dest / "model.zip")
     vn = run_dir / (("best_" if model_file.name.startswith("best_") else "") + VECNORM_FILE)
     if vn.exists():

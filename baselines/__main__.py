@@ -51,11 +51,11 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
         )
     )
     if args.json:
-        write_json(args.json, records, summary)
+        print(write_json(args.json, records, summary))
     if args.csv:
-        write_csv(args.csv, records)
+        print(write_csv(args.csv, records))
     if args.plot:
-        plot_settling_vs_distance(args.plot, records, f"suite {args.suite}")
+        print(plot_settling_vs_distance(args.plot, records, f"suite {args.suite}"))
     return 0
 
 

@@ -151,7 +151,7 @@ def reproduce(out: Path) -> None:
         )
         lines += [
             f"Median settling time P-PI-FFFO / P-PI = {ratio:.2f} (the seed's signature needs ≤ 0.33): "
-            f'{verdict}: {why} (docs/default-axis.md, `python -m baselines calibration`).',
+            f"{verdict}: {why} (docs/default-axis.md, `python -m baselines calibration`).",
             "",
         ]
     (out / "report.md").write_text("\n".join(lines))

@@ -5,19 +5,28 @@ from __future__ import annotations
 import argparse
 from collections.abc import Callable, Sequence
 
+MAX_SEEDS = 1000
+MAX_SEED = 2**32 - 1
+
 
 def parse_seeds(text: str) -> list[int]:
-    """'0-4' → [0..4]; '1,3,7' → [1, 3, 7]."""
+    """'0-4' → [0..4]; '1,3,7' → [1, 3, 7]; at most 1000 seeds, each in [0, 2^32)."""
     try:
         if "-" in text:
-            a, b = text.split("-", 1)
-            seeds = list(range(int(a), int(b) + 1))
+            a, b = (int(x) for x in text.split("-", 1))
+            if b < a:
+                raise argparse.ArgumentTypeError(f"{text!r}: the range ends before it starts; write {b}-{a}")
+            if b - a + 1 > MAX_SEEDS:
+                raise argparse.ArgumentTypeError(f"{text!r}: {b - a + 1} seeds; at most {MAX_SEEDS}")
+            seeds = list(range(a, b + 1))
         else:
             seeds = [int(x) for x in text.split(",")]
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r}: use a range like 0-4 or a list like 0,2,5") from None
-    if not seeds or min(seeds) < 0:
-        raise argparse.ArgumentTypeError(f"{text!r}: need at least one seed ≥ 0")
+    if not seeds or min(seeds) < 0 or max(seeds) > MAX_SEED:
+        raise argparse.ArgumentTypeError(f"{text!r}: seeds must be whole numbers in [0, {MAX_SEED}]")
+    if len(seeds) > MAX_SEEDS:
+        raise argparse.ArgumentTypeError(f"{text!r}: {len(seeds)} seeds; at most {MAX_SEEDS}")
     return seeds
 
 

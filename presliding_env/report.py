@@ -33,17 +33,32 @@ def format_table(summary: list[dict[str, Any]], title: str = "") -> str:
     return "\n".join(lines)
 
 
-def write_json(path: Path, records: list[dict[str, Any]], summary: list[dict[str, Any]]) -> None:
+def output_note(path: Path) -> str:
+    """Make ``path``'s folder if needed; returns the line a CLI prints about writing ``path``:
+    "wrote P", "overwrote P" or "wrote P (created folder D)"."""
+    path = Path(path)
+    if path.is_dir():
+        raise ValueError(f"output {path} is a folder; give a file name")
+    if path.exists():
+        return f"overwrote {path}"
+    missing = path.parent if not path.parent.exists() else None
     path.parent.mkdir(parents=True, exist_ok=True)
+    return f"wrote {path}" + (f" (created folder {missing})" if missing else "")
+
+
+def write_json(path: Path, records: list[dict[str, Any]], summary: list[dict[str, Any]]) -> str:
+    note = output_note(path)
     path.write_text(json.dumps({"records": records, "summary": summary}, indent=1, default=float))
+    return note
 
 
-def write_csv(path: Path, records: list[dict[str, Any]]) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
+def write_csv(path: Path, records: list[dict[str, Any]]) -> str:
+    note = output_note(path)
     with path.open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(records[0]))
         w.writeheader()
         w.writerows(records)
+    return note
 
 
 def _scatter_settling(ax: Any, records: list[dict[str, Any]], title: str) -> None:
@@ -65,12 +80,12 @@ def _scatter_settling(ax: Any, records: list[dict[str, Any]], title: str) -> Non
     ax.legend(fontsize=8)
 
 
-def plot_settling_vs_distance(path: Path, records: list[dict[str, Any]], title: str = "") -> None:
+def plot_settling_vs_distance(path: Path, records: list[dict[str, Any]], title: str = "") -> str:
     """Settling time against |move distance| per controller (never-settled drawn at the top)."""
-    plot_settling_panels(path, {title or "settling time vs move distance": records})
+    return plot_settling_panels(path, {title or "settling time vs move distance": records})
 
 
-def plot_settling_panels(path: Path, panels: dict[str, list[dict[str, Any]]]) -> None:
+def plot_settling_panels(path: Path, panels: dict[str, list[dict[str, Any]]]) -> str:
     """One settling-time-vs-distance panel per entry (title → records), side by side."""
     import matplotlib
 
@@ -82,6 +97,7 @@ def plot_settling_panels(path: Path, panels: dict[str, list[dict[str, Any]]]) ->
     for ax, (title, records) in zip(axes[0], panels.items(), strict=True):
         _scatter_settling(ax, records, title)
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
+    note = output_note(path)
     fig.savefig(path, dpi=110)
     plt.close(fig)
+    return note

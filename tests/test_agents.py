@@ -11,11 +11,12 @@ import pytest
 pytest.importorskip("stable_baselines3")
 pytest.importorskip("torch")
 
+from agents.checkpoints import find_checkpoints, verify  # noqa: E402
 from agents.compare import zoo_models  # noqa: E402
 from agents.config import ConfigError, load_config, parse_override  # noqa: E402
 from agents.curves import curves_by_algo, plot_learning_curves  # noqa: E402
 from agents.model_io import AgentLoadError, load_agent  # noqa: E402
-from agents.train import find_checkpoint, train  # noqa: E402
+from agents.train import train  # noqa: E402
 from presliding_env.benchmark import Scenario, evaluate, summarize  # noqa: E402
 from presliding_env.references import settling_move  # noqa: E402
 
@@ -47,16 +48,17 @@ def test_train_resume_evaluate(tmp_path):
     out = tmp_path / "run"
     train("sac", "PreslidingAxis-v0", out, timesteps=200, n_envs=2, hyperparams=TINY, env_kwargs=TINY_ENV,
           progress_bar=False)  # fmt: skip
-    for f in ("model.zip", "vecnormalize.pkl", "config.json", "best_model.zip", "evaluations.jsonl"):
+    for f in ("model.zip", "vecnormalize.npz", "config.json", "best_model.zip", "evaluations.jsonl"):
         assert (out / f).exists(), f
+    assert not list(out.rglob("*.pkl")), "no pickles are written"
     cfg = json.loads((out / "config.json").read_text())
     assert cfg["versions"]["stable-baselines3"] and cfg["hyperparams"]["batch_size"] == 32
-    ck = find_checkpoint(out, off_policy=True, normalize=True)
-    assert ck is not None and ck.steps == 200 and ck.replay_buffer.exists()
-    # a checkpoint without its replay buffer is incomplete (killed while saving): skipped
-    (out / "checkpoints" / "rl_model_replay_buffer_200_steps.pkl").unlink()
-    assert find_checkpoint(out, off_policy=True, normalize=True).steps == 100
-    train("sac", "PreslidingAxis-v0", out, timesteps=300, resume=True, progress_bar=False)
+    cks = find_checkpoints(out)
+    assert [c.steps for c in cks] == [200, 100] and cks[0].replay_buffer.exists() and verify(cks[0].folder) is None
+    # a damaged newest checkpoint is skipped: the resume falls back to the one before
+    (cks[0].folder / "replay_buffer.npz").write_bytes(b"")
+    assert "checksum" in verify(cks[0].folder)
+    train(None, None, out, timesteps=300, resume=True, progress_bar=False)
     rows = [json.loads(x) for x in (out / "evaluations.jsonl").read_text().splitlines()]
     assert [r["timesteps"] for r in rows] == [200]  # dropped with the lost steps, then redone once
     agent = load_agent(out, prefer_best=False)
