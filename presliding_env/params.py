@@ -5,6 +5,7 @@ Defaults model the seed's axis (Table 1) — see docs/default-axis.md for the de
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, replace
 from typing import Any
 
@@ -16,6 +17,7 @@ from .friction import FrictionParams, make_friction
 from .slots import pack_block
 
 AXIS_KINDS = ("two-mass", "rigid")
+MAX_NUT_OMEGA_H = 100.0  # largest nut-mode ω·h the two-mass integrator is allowed (see AxisParams)
 
 
 @dataclass(frozen=True)
@@ -99,6 +101,26 @@ class AxisParams:
         s(self, "max_speed_mm_s", check_range(o, "max_speed_mm_s", self.max_speed_mm_s, 0, 1e5, low_open=True))
         s(self, "control_period_s", check_range(o, "control_period_s", self.control_period_s, 1e-5, 0.1, unit="s"))
         s(self, "substeps", check_int(o, "substeps", self.substeps, 1, 10000))
+        if self.kind == "two-mass":
+            self._check_nut_mode_resolved()
+
+    def _check_nut_mode_resolved(self) -> None:
+        """The sub-step must resolve the nut mode: ω·h ≤ MAX_NUT_OMEGA_H.
+
+        Past that the split-at-contact midpoint scheme gains energy at nut impacts (measured:
+        ω·h = 150 with 1e-8 inertias and a 3e4 Nm/mm screw under switching torque ends with
+        1e9 Nm·mm more energy than the motor supplied; ω·h ≤ 100 stayed passive in every case
+        tried, ``tests/test_energy.py``)."""
+        omega = math.sqrt(self.screw_stiffness_nm_mm * (1.0 / self.motor_inertia + 1.0 / self.table_inertia))
+        h = self.control_period_s / self.substeps
+        if omega * h > MAX_NUT_OMEGA_H:
+            need = math.ceil(omega * self.control_period_s / MAX_NUT_OMEGA_H)
+            raise ValueError(
+                f"AxisParams: the nut mode ω = sqrt(screw_stiffness_nm_mm·(1/motor_inertia + 1/table_inertia)) = "
+                f"{omega:.3g} rad/s is too fast for substeps={self.substeps} (ω·h = {omega * h:.3g}; allowed ≤ "
+                f"{MAX_NUT_OMEGA_H:g}, where the integrator stays passive); use substeps ≥ {need}, "
+                "a softer screw or more inertia"
+            )
 
     @property
     def total_inertia(self) -> float:

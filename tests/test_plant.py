@@ -151,7 +151,7 @@ def test_encoder_quantization_resolution():
     "friction",
     [
         pe.TwoSEPParams(k_nm_mm=1e5),
-        pe.LuGreParams(sigma0_nm_mm=1e5, sigma1_nm_s_mm=10.0),
+        pe.LuGreParams(sigma0_nm_mm=1e5, sigma1_nm_s_mm=0.5),
         pe.DahlParams(sigma_nm_mm=1e5),
         pe.CoulombParams(v_eps_mm_s=1e-6),
     ],

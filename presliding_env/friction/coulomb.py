@@ -33,9 +33,15 @@ class CoulombParams(StribeckParams):
     fs_nm            Nm         0.065    static level, [fc_nm, 1.9]
     vs_mm_s          mm/s       2.0      Stribeck velocity, (0, 1e4]
     delta            –          1.0      Stribeck exponent, [0.5, 2]
-    viscous_nm_s_mm  Nm·s/mm    0.0      viscous coefficient, [0, 1]
+    viscous_nm_s_mm  Nm·s/mm    0.0      viscous coefficient, [0, 0.1] (see below)
     v_eps_mm_s       mm/s       0.05     sign regularization, (0, 100]
     ===============  =========  =======  ================================
+
+    The viscous term is capped at 0.1 Nm·s/mm: with Coulomb levels near the torque limit and a
+    viscous term of 0.3–1 the regularized curve (slope Fs/v_eps at rest) plus that damping is too
+    stiff for the sub-step's linearization, and the default axis gained up to 0.17 Nm·mm of
+    energy under P-PI (``tests/test_energy.py``).  Viscous friction of any size belongs in
+    ``AxisParams.table_viscous`` / ``motor_viscous``, which the integrator treats exactly.
     """
 
     name: ClassVar[str] = "coulomb"
@@ -47,7 +53,14 @@ class CoulombParams(StribeckParams):
         o = type(self).__name__
         s = object.__setattr__
         super().__post_init__()
-        s(self, "viscous_nm_s_mm", check_range(o, "viscous_nm_s_mm", self.viscous_nm_s_mm, 0.0, 1.0))
+        s(
+            self,
+            "viscous_nm_s_mm",
+            check_range(
+                o, "viscous_nm_s_mm", self.viscous_nm_s_mm, 0.0, 0.1,
+                unit="Nm·s/mm (more gains energy at 8 sub-steps; AxisParams.table_viscous takes up to 1)",
+            ),
+        )  # fmt: skip
         s(self, "v_eps_mm_s", check_range(o, "v_eps_mm_s", self.v_eps_mm_s, 0.0, 100.0, low_open=True))
 
     def scaled(self, force_scale: float = 1.0, stiffness_scale: float = 1.0) -> CoulombParams:

@@ -24,6 +24,8 @@ from ..layout import FT0
 from .base import ST_FORCE, ST_VEL, StribeckParams, param_slots, state_slots, stribeck_slots
 from .stribeck import sign, stribeck_abs
 
+SIGMA1_MAX = 0.5
+
 
 @dataclass(frozen=True)
 class LuGreParams(StribeckParams):
@@ -37,10 +39,15 @@ class LuGreParams(StribeckParams):
     vs_mm_s             mm/s         2.0      Stribeck velocity, (0, 1e4]
     delta               –            2.0      Stribeck exponent, [0.5, 2]
     sigma0_nm_mm        Nm/mm        20.0     bristle stiffness, (0, 1e5]
-    sigma1_nm_s_mm      Nm·s/mm      0.02     micro-damping, [0, 10]
+    sigma1_nm_s_mm      Nm·s/mm      0.02     micro-damping, [0, 0.5] (see below)
     sigma2_nm_s_mm      Nm·s/mm      0.0      viscous term (the axis has its own), [0, 1]
     vd_mm_s             mm/s         inf      σ1 decay velocity (dissipative form), (0, inf]
     ==================  ===========  =======  =================================================
+
+    σ1 is capped at 0.5 Nm·s/mm, 10× the critical bristle damping 2·sqrt(σ0·m) of the default
+    axis: LuGre with a constant (or velocity-decaying) σ1 is not passive for large σ1 (Barabanov &
+    Ortega 2000), and on this axis the P-PI loop then drifts at 20–1000 mm/s while holding
+    position, at 8 and 32 sub-steps alike (measured for σ1 = 1–10; ``tests/test_energy.py``).
     """
 
     name: ClassVar[str] = "lugre"
@@ -67,7 +74,14 @@ class LuGreParams(StribeckParams):
         s = object.__setattr__
         super().__post_init__()
         s(self, "sigma0_nm_mm", check_range(o, "sigma0_nm_mm", self.sigma0_nm_mm, 0.0, 1e5, low_open=True))
-        s(self, "sigma1_nm_s_mm", check_range(o, "sigma1_nm_s_mm", self.sigma1_nm_s_mm, 0.0, 10.0))
+        s(
+            self,
+            "sigma1_nm_s_mm",
+            check_range(
+                o, "sigma1_nm_s_mm", self.sigma1_nm_s_mm, 0.0, SIGMA1_MAX,
+                unit="Nm·s/mm (LuGre with a larger σ1 is not passive: the closed loop gains energy)",
+            ),
+        )  # fmt: skip
         s(self, "sigma2_nm_s_mm", check_range(o, "sigma2_nm_s_mm", self.sigma2_nm_s_mm, 0.0, 1.0))
         vd = float(self.vd_mm_s)
         if not (vd > 0.0) or math.isnan(vd):
