@@ -1,4 +1,4 @@
-"""python -m baselines {benchmark,reproduce,calibration} — see --help."""
+"""python -m baselines {benchmark,ilc,reproduce,calibration} — see --help."""
 
 from __future__ import annotations
 
@@ -12,9 +12,10 @@ from presliding_env.cli_args import name_list, parse_seeds
 from presliding_env.report import format_table, plot_settling_vs_distance, write_csv, write_json
 
 CONTROLLERS = ("p-pi", "pi-pi", "p-pi-fffo")
+ILC_NAMES = ("p-pi-ilc", "p-pi-fffo-ilc")
 
 
-parse_controllers = name_list(CONTROLLERS, "controller(s)")
+parse_controllers = name_list(CONTROLLERS + ILC_NAMES, "controller(s)")
 
 
 def progress_printer(label: str):
@@ -39,7 +40,10 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     records = []
     t0 = time.perf_counter()
     for c in args.controllers:
-        records += evaluate(c, args.suite, args.seeds, progress=progress_printer(f"{c:>10}"), size=args.size)
+        records += evaluate(
+            c, args.suite, args.seeds, progress=progress_printer(f"{c:>10}"), size=args.size,
+            ilc_iterations=args.ilc_iterations,
+        )  # fmt: skip
     if args.max_distance is not None:
         records = [r for r in records if abs(r["distance_mm"]) <= args.max_distance]
         if not records:
@@ -56,6 +60,37 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
         print(write_csv(args.csv, records))
     if args.plot:
         print(plot_settling_vs_distance(args.plot, records, f"suite {args.suite}"))
+    return 0
+
+
+def cmd_ilc(args: argparse.Namespace) -> int:
+    from presliding_env.ilc import ILC
+    from presliding_env.references import paper_profile
+
+    from .ilc_study import (
+        fffo_settling,
+        format_curve,
+        format_limits,
+        learning_curve,
+        limits,
+        plot_curve,
+        repetitions_to_beat,
+    )
+
+    fffo = fffo_settling()
+    curves = {}
+    for base in args.bases:
+        rows, _ = learning_curve(ILC(base=base), paper_profile(), args.iterations)
+        curves[f"{base}-ilc"] = rows
+        beat = repetitions_to_beat(rows, fffo["median_settling_time_s"])
+        print(f"{base}-ilc on paper (seed 0), per repetition:")
+        print(format_curve(rows, fffo))
+        print(f"beats the P-PI-FFFO's median with every stop settled from repetition {beat}\n")
+    if args.plot:
+        print(plot_curve(args.plot, curves, fffo))
+    if args.limits:
+        print(f"limits of {args.bases[0]}-ilc (feed-forward learned on paper, then replayed unchanged):")
+        print(format_limits(limits(ILC(base=args.bases[0]), args.iterations)))
     return 0
 
 
@@ -77,6 +112,16 @@ def cmd_calibration(args: argparse.Namespace) -> int:
     progress_printer("calibration")(len(args.ratios), len(args.ratios))
     print(format_scan(rows))
     return 0
+
+
+def iterations(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if not 0 <= value <= 10_000:
+        raise argparse.ArgumentTypeError(f"iterations must be a whole number in [0, 10000], got {text!r}")
+    return value
 
 
 def parse_ratios(text: str) -> list[float]:
@@ -105,10 +150,30 @@ def build_parser() -> argparse.ArgumentParser:
         "(same / reverse / rest; 'reverse' starts right after a motion reversal, the presliding regime)",
     )
     b.add_argument("--max-distance", type=positive_mm, help="score only moves up to this |distance| [mm]")
+    b.add_argument(
+        "--ilc-iterations", type=iterations, default=40,
+        help="repetitions p-pi-ilc / p-pi-fffo-ilc learn each scenario's reference before the scored one (default 40)",
+    )  # fmt: skip
     b.add_argument("--json", type=Path, help="write records + summary as JSON")
     b.add_argument("--csv", type=Path, help="write records as CSV")
     b.add_argument("--plot", type=Path, help="write settling time vs distance PNG")
     b.set_defaults(func=cmd_benchmark)
+    i = sub.add_parser(
+        "ilc",
+        help="iterative learning control on the paper profile: learning curve, limits",
+        description="Learns a feed-forward torque over repetitions of the paper profile (Q-filtered P-type ILC "
+        "with a lead on top of P-PI and/or P-PI-FFFO), prints settling time and error norms per repetition next "
+        "to the P-PI-FFFO, and with --limits replays the learned feed-forward on a shifted profile, at another "
+        "speed, on plants drawn after learning and with encoder noise.",
+    )
+    i.add_argument("--iterations", type=iterations, default=40, help="repetitions (default 40)")
+    i.add_argument(
+        "--bases", type=name_list(("p-pi", "p-pi-fffo"), "base controller(s)"), default=["p-pi", "p-pi-fffo"],
+        help="comma list of base controllers (default p-pi,p-pi-fffo)",
+    )  # fmt: skip
+    i.add_argument("--plot", type=Path, help="write the learning-curve PNG")
+    i.add_argument("--limits", action="store_true", help="also measure the limits (shifted, faster, mismatch, noise)")
+    i.set_defaults(func=cmd_ilc)
     r = sub.add_parser("reproduce", help="the paper's figures (Figs 2-4, 8) and a markdown report")
     r.add_argument("--out", type=Path, default=Path("reports"), help="output folder (default reports/)")
     r.set_defaults(func=cmd_reproduce)

@@ -88,7 +88,7 @@ SUITES = ("paper", "settle", "robust")
 
 
 def _records_from_trajectory(
-    controller_name: str, scenario: Scenario, seed: int, tr: Trajectory
+    controller_name: str, scenario: Scenario, seed: int, tr: Trajectory, extra: dict[str, Any] | None = None
 ) -> list[dict[str, Any]]:
     ref = scenario.reference
     out = []
@@ -105,6 +105,7 @@ def _records_from_trajectory(
                 "approach": scenario.approach,
                 "end_stop_hit": tr.end_stop_hit,
                 **met.to_dict(),
+                **(extra or {}),
             }
         )
     return out
@@ -124,13 +125,19 @@ def evaluate(
     name: str | None = None,
     progress: Callable[[int, int], None] | None = None,
     size: str = "full",
+    ilc_iterations: int = 40,
 ) -> list[dict[str, Any]]:
     """Run a suite; returns one record per scored move and seed (keys: ``docs/benchmark.md``).
 
     ``policy_or_controller``: a controller name/instance (runs in one numba batch, with
-    ``n_workers`` numba threads if given) or an object with ``predict()`` (runs through the
-    environment).  The seed selects the scenario draw and the noise stream.
+    ``n_workers`` numba threads if given), an iterative learning controller ("p-pi-ilc",
+    "p-pi-fffo-ilc" or an :class:`presliding_env.ilc.ILC`: it learns each scenario's reference
+    for ``ilc_iterations`` repetitions and the last one is scored; records carry
+    ``ilc_iterations``) or an object with ``predict()`` (runs through the environment).  The
+    seed selects the scenario draw and the noise stream.
     """
+    from .ilc import learn, make_ilc
+
     records: list[dict[str, Any]] = []
     seeds = list(seeds)
     is_policy = hasattr(policy_or_controller, "predict") and not isinstance(policy_or_controller, (str, Controller))
@@ -143,7 +150,20 @@ def evaluate(
         numba.set_num_threads(max(1, min(n_workers, numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
     for i, seed in enumerate(seeds):
         scenarios = make_suite(suite, seed, size) if isinstance(suite, str) else list(suite)
-        if is_policy:
+        ilc = make_ilc(policy_or_controller)
+        if ilc is not None:
+            trs, _ = learn(
+                ilc,
+                [sc.reference for sc in scenarios],
+                [sc.axis for sc in scenarios],
+                [sc.friction for sc in scenarios],
+                [sc.sensors for sc in scenarios],
+                iterations=ilc_iterations,
+                seed=seed,
+            )
+            for sc, tr in zip(scenarios, trs, strict=True):
+                records += _records_from_trajectory(cname, sc, seed, tr, {"ilc_iterations": ilc_iterations})
+        elif is_policy:
             from .envs.rollout import rollout_policy
 
             trs = rollout_policy(policy_or_controller, scenarios, seed)

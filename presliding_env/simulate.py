@@ -203,12 +203,14 @@ def simulate_batch(
     frictions: list[Any] | Any = "2sep",
     sensors: list[SensorParams | None] | SensorParams | None = None,
     seed: int | None = None,
+    residuals_nm: list[Any] | None = None,
 ) -> list[Trajectory]:
     """Simulate many episodes in parallel (numba prange over rows).
 
     Every argument may be a single value (shared) or a list with one entry per episode; the
     references are padded to the longest by holding their last value (padding is dropped
-    from the returned trajectories).
+    from the returned trajectories).  ``residuals_nm``: one torque array per episode (its
+    reference's length), added to the controller output as in :func:`simulate`.
     """
     nb = len(references)
     if nb == 0:
@@ -233,6 +235,12 @@ def simulate_batch(
     rng = np.random.default_rng(seed)
     noise = rng.standard_normal((nb, n_max))
     noise[params[:, L.NOISE_STD] <= 0] = 0.0
+    residual = np.zeros((nb, n_max))
+    if residuals_nm is not None:
+        if len(residuals_nm) != nb:
+            raise ValueError(f"residuals_nm has {len(residuals_nm)} entries for {nb} references")
+        for b, ref in enumerate(references):
+            residual[b, : ref.n_steps] = _residual_array(residuals_nm[b], ref.n_steps)
     rec = np.empty((nb, n_max, N_REC))
-    run_episode_batch(states, params, x_ref, np.zeros((nb, n_max)), noise, rec)
+    run_episode_batch(states, params, x_ref, residual, noise, rec)
     return [Trajectory(rec[b, : ref.n_steps], ref, params[b], states[b]) for b, ref in enumerate(references)]
