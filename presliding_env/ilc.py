@@ -23,7 +23,8 @@ repetitions.  A model-inverse ILC would need the friction model the FFFO already
 :func:`presliding_env.simulate.simulate_batch` call each) and records the error norm and the
 settling times of every repetition (error norms: the RMS error over the scored holds, from
 each stop to the end of its hold, and over their tails from 20 ms after each stop, where the
-first milliseconds of the loop's own deceleration transient no longer dominate).  Each repetition draws fresh encoder noise.
+first milliseconds of the loop's own deceleration transient no longer dominate).  Each
+repetition draws fresh encoder noise.
 """
 
 from __future__ import annotations

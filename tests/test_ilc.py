@@ -107,7 +107,8 @@ def test_limits_study_measures_what_the_readme_states():
 
 def test_cli_ilc_and_benchmark(tmp_path):
     r = subprocess.run(
-        [sys.executable, "-m", "baselines", "ilc", "--iterations", "5", "--bases", "p-pi", "--plot", str(tmp_path / "c.png")],
+        [sys.executable, "-m", "baselines", "ilc", "--iterations", "5", "--bases", "p-pi",
+         "--plot", str(tmp_path / "c.png")],
         cwd=ROOT, capture_output=True, text=True,
     )  # fmt: skip
     assert r.returncode == 0, r.stderr
