@@ -1,7 +1,12 @@
-"""Hyperparameter configs: ``agents/configs/<algo>.yml`` keyed by env id, RL Zoo style.
+"""Hyperparameter configs: ``agents/configs/<algo>.yml`` in RL Baselines3 Zoo's format.
 
-A config entry mixes run settings (``RUN_KEYS``) with keyword arguments of the SB3 algorithm.
-``--hyperparams key=value`` overrides either kind; values are parsed as YAML
+An env entry holds Zoo's keys (``n_timesteps``, ``n_envs``, ``policy``, ``normalize``,
+``env_kwargs``, ``noise_type`` / ``noise_std``) and keyword arguments of the SB3 algorithm, with
+Zoo's meaning: ``normalize`` is ``true`` (observations and rewards), ``false``, or a dict of
+VecNormalize arguments (the shipped configs: ``{norm_obs: true, norm_reward: false}``).  The
+top-level ``agents_run_settings`` section holds what only ``python -m agents train`` uses
+(``eval_freq``, ``checkpoint_freq``, ``keep_checkpoints``, optional ``max_episode_steps``); Zoo
+never reads it.  ``--hyperparams key=value`` overrides any of them; values are parsed as YAML
 (``learning_rate=1e-3``, ``policy_kwargs={net_arch: [128, 128]}``).
 """
 
@@ -29,6 +34,8 @@ RUN_KEYS = (
     "checkpoint_freq",
     "keep_checkpoints",
 )
+PROJECT_SECTION = "agents_run_settings"
+ZOO_NOISE_KEYS = ("noise_type", "noise_std")  # Zoo's action noise; becomes SB3's action_noise
 MAX_STEPS = 10**12
 
 
@@ -75,7 +82,7 @@ def load_config(algo: str, env_id: str, overrides: list[str] | None = None, env_
     key = env_id.split(":", 1)[-1]
     if key not in table:
         raise ConfigError(f"{path.name} has no entry for env {key!r}; entries: {', '.join(sorted(table))}")
-    entry = copy.deepcopy(table[key])
+    entry = {**copy.deepcopy(table.get(PROJECT_SECTION) or {}), **copy.deepcopy(table[key])}
     for text in overrides or []:
         k, v = parse_override(text)
         entry[k] = v
@@ -96,8 +103,7 @@ def load_config(algo: str, env_id: str, overrides: list[str] | None = None, env_
     for k in ("n_timesteps", "n_envs", "eval_freq", "checkpoint_freq", "keep_checkpoints"):
         if isinstance(run[k], bool) or not isinstance(run[k], int) or not 1 <= run[k] <= MAX_STEPS:
             raise ConfigError(f"{k}={run[k]!r} must be a positive integer (at most {MAX_STEPS:.0e})")
-    if not isinstance(run["normalize"], bool):
-        raise ConfigError(f"normalize={run['normalize']!r} must be true or false")
+    run["normalize"] = normalize_kwargs(run["normalize"])
     mes = run["max_episode_steps"]
     if mes is not None and (isinstance(mes, bool) or not isinstance(mes, int) or mes < 1):
         raise ConfigError(f"max_episode_steps={mes!r} must be a positive integer or null")
@@ -105,16 +111,36 @@ def load_config(algo: str, env_id: str, overrides: list[str] | None = None, env_
     return run, entry
 
 
+def normalize_kwargs(value: Any) -> dict[str, Any] | bool:
+    """Zoo's ``normalize``: True (observations and rewards), False, or VecNormalize kwargs."""
+    if isinstance(value, bool):
+        return value
+    if isinstance(value, dict):
+        allowed = {"norm_obs", "norm_reward", "clip_obs", "clip_reward", "epsilon"}
+        bad = sorted(set(value) - allowed)
+        if bad or not all(isinstance(value.get(k, True), bool) for k in ("norm_obs", "norm_reward")):
+            raise ConfigError(f"normalize={value!r}: keys {sorted(allowed)}, norm_obs/norm_reward true or false")
+        return dict(value)
+    raise ConfigError(f"normalize={value!r} must be true, false or a dict like {{norm_obs: true, norm_reward: false}}")
+
+
 def check_algo_kwargs(algo: str, kwargs: dict[str, Any]) -> None:
     """Every key is a run setting or an argument of the SB3 class; numbers are numbers."""
     cls = algo_class(algo)
     params = inspect.signature(cls.__init__).parameters
-    allowed = set(params) - {"self", "env", "_init_setup_model"}
+    allowed = (set(params) - {"self", "env", "_init_setup_model"}) | set(ZOO_NOISE_KEYS)
     for key, value in kwargs.items():
         if key not in allowed:
             close = difflib.get_close_matches(key, sorted(allowed | set(RUN_KEYS)), n=1)
             hint = f"; did you mean {close[0]!r}?" if close else ""
             raise ConfigError(f"hyperparameter {key!r} is not a {cls.__name__} argument nor a run setting{hint}")
+        if key in ZOO_NOISE_KEYS:
+            ok = value in ("normal", "ornstein-uhlenbeck") if key == "noise_type" else isinstance(value, (int, float))
+            if not ok:
+                raise ConfigError(
+                    f"{key}={value!r}: noise_type is 'normal' or 'ornstein-uhlenbeck', noise_std a number"
+                )
+            continue
         default = params[key].default
         numeric = isinstance(default, (int, float)) and not isinstance(default, bool)
         if numeric or key == "learning_rate":

@@ -43,14 +43,16 @@ class TrainingInterrupted(Exception):
 
 
 def _materialize(kwargs: dict[str, Any]) -> dict[str, Any]:
-    """YAML-friendly values → SB3 objects (``action_noise: sigma`` → NormalActionNoise)."""
+    """Config values → SB3 objects, as RL Zoo does (``noise_type``/``noise_std`` → action_noise)."""
     out = copy.deepcopy(kwargs)  # SB3 edits policy_kwargs in place; keep the config clean
-    if isinstance(out.get("action_noise"), (int, float)):
+    if "noise_type" in out:
         import numpy as np
-        from stable_baselines3.common.noise import NormalActionNoise
+        from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
 
-        sigma = float(out["action_noise"])
-        out["action_noise"] = NormalActionNoise(np.zeros(1), sigma * np.ones(1))
+        kind, sigma = out.pop("noise_type"), float(out.pop("noise_std", 0.1))
+        cls = NormalActionNoise if kind == "normal" else OrnsteinUhlenbeckActionNoise
+        out["action_noise"] = cls(np.zeros(1), sigma * np.ones(1))
+    out.pop("noise_std", None)
     return out
 
 
@@ -101,9 +103,15 @@ def make_training_env(env_id: str, n_envs: int, run: dict[str, Any], seed: int, 
     venv.seed(seed)
     if vecnormalize is not None:
         return restore_vecnormalize(vecnormalize, venv)
-    if run["normalize"]:
-        return VecNormalize(venv, norm_obs=True, norm_reward=False, clip_obs=10.0)
+    norm = run["normalize"]
+    if norm is True or (isinstance(norm, dict) and (norm.get("norm_obs", True) or norm.get("norm_reward", True))):
+        return VecNormalize(venv, **(norm if isinstance(norm, dict) else {}))
     return venv
+
+
+def normalizes_observations(run: dict[str, Any]) -> bool:
+    norm = run["normalize"]
+    return norm is True or (isinstance(norm, dict) and bool(norm.get("norm_obs", True)))
 
 
 def _resume_settings(
@@ -235,7 +243,7 @@ def _train(cls, algo, env_id, out, seed, run, algo_kwargs, resume, progress_bar,
             **_materialize(algo_kwargs),
         )  # fmt: skip
     info = {"algo": algo, "env_id": env_id, "seed": seed, "run": run, "hyperparams": algo_kwargs}
-    info.update(normalize=run["normalize"], env_kwargs=run["env_kwargs"], name=out.name)
+    info.update(normalize=normalizes_observations(run), env_kwargs=run["env_kwargs"], name=out.name)
     write_config(out, info)
     per_env = max(1, run["n_envs"])
     checkpoints = AtomicCheckpointCallback(

@@ -50,16 +50,23 @@ __all__ = [
 ]
 
 
+SAFETY_STEP_LIMIT = 1_000_000
+
+
 def _register() -> None:
     from gymnasium.envs.registration import register, registry
 
+    # Episodes end (truncated) when their reference's hold window ends; the registered limit is
+    # only a safety net above the longest reference any allowed setting makes (hold_s ≤ 100 s:
+    # about 2e5 steps), so it can never cut a scored window.
+    steps = SAFETY_STEP_LIMIT
     specs = {
-        "PreslidingAxis-v0": ({"base_controller": "p-pi"}, 1400),
-        "PreslidingAxisFFFO-v0": ({"base_controller": "p-pi-fffo"}, 1400),
-        "PreslidingAxisTorque-v0": ({"base_controller": "none"}, 1400),
-        "PreslidingAxisProfile-v0": ({"task": "profile"}, 14000),
+        "PreslidingAxis-v0": {"base_controller": "p-pi"},
+        "PreslidingAxisFFFO-v0": {"base_controller": "p-pi-fffo"},
+        "PreslidingAxisTorque-v0": {"base_controller": "none"},
+        "PreslidingAxisProfile-v0": {"task": "profile"},
     }
-    for env_id, (kwargs, steps) in specs.items():
+    for env_id, kwargs in specs.items():
         if env_id not in registry:
             register(
                 id=env_id,

@@ -44,7 +44,7 @@ def test_every_id_constructs_and_steps(env_id):
 
 def test_import_free_make():
     env = gym.make("presliding_env:PreslidingAxis-v0")
-    assert env.spec.max_episode_steps == 1400
+    assert env.spec.max_episode_steps == presliding_env.SAFETY_STEP_LIMIT
 
 
 def rollout(env, seed, n=300, opts=None):
@@ -68,9 +68,10 @@ def test_same_seed_same_trajectory_and_randomization():
 def test_params_replay():
     env = gym.make("PreslidingAxis-v0", randomize="wide")
     _, info = env.reset(seed=3)
-    o1 = rollout(env, 11, opts={"params": info["params"], "distance_mm": 0.3, "start_mm": 100.0, "approach_mm": 1.0})
+    params = env.unwrapped.episode.params_info
+    o1 = rollout(env, 11, opts={"params": params, "distance_mm": 0.3, "start_mm": 100.0, "approach_mm": 1.0})
     env2 = gym.make("PreslidingAxis-v0")
-    o2 = rollout(env2, 11, opts={"params": info["params"], "distance_mm": 0.3, "start_mm": 100.0, "approach_mm": 1.0})
+    o2 = rollout(env2, 11, opts={"params": params, "distance_mm": 0.3, "start_mm": 100.0, "approach_mm": 1.0})
     np.testing.assert_array_equal(o1, o2)
 
 
@@ -184,3 +185,20 @@ def test_observation_spec_is_the_one_source():
     x_hat = e.state[presliding_env.layout.X_MEAS]
     assert obs[0] == np.float32((e.x_ref[k] - x_hat) / O.SCALE["error_scaled"])
     assert obs[7] == np.float32(e.state[presliding_env.layout.FRICTION_NM] / O.SCALE["friction_scaled"])
+
+
+@pytest.mark.parametrize("distance", [350.0, -349.0])
+def test_episode_length_follows_the_reference(distance):
+    """A 350 mm move with a long hold ends exactly at its hold window's end, never earlier."""
+    env = gym.make("PreslidingAxis-v0", max_distance_mm=350.0, hold_s=2.0)
+    start = 20.0 if distance > 0 else 380.0
+    env.reset(seed=0, options={"distance_mm": distance, "start_mm": start, "approach_mm": 0.0})
+    n = env.unwrapped.episode.reference.n_steps
+    assert n > 4000  # beyond the 1400 steps that used to cut it
+    steps, truncated = 0, False
+    while not truncated:
+        *_, terminated, truncated, _ = env.step(np.zeros(1, np.float32))
+        steps += 1
+        assert not terminated
+    assert steps == n
+    assert env.spec.max_episode_steps > 100 * 2000 + 1000  # the safety net is above any allowed hold

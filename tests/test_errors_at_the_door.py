@@ -34,7 +34,7 @@ def test_randomize_models_may_be_dicts_and_every_reset_succeeds():
     seen = set()
     for seed in range(20):
         _, info = env.reset(seed=seed)
-        seen.add(info["params"]["friction"]["model"])
+        seen.add(env.episode.params_info["friction"]["model"])
     assert seen == {"gms", "lugre"}
 
 

@@ -189,7 +189,7 @@ def test_evaluate_on_damaged_files_is_one_line(tmp_path, capsys, damage, match):
         (["--hyperparams", "bogus_key=1"], "'bogus_key' is not a SAC argument"),
         (["--hyperparams", "learning_rat=0.1"], "did you mean 'learning_rate'"),
         (["--hyperparams", "learning_rate=abc"], "learning_rate='abc' must be a finite number"),
-        (["--hyperparams", "normalize=maybe"], "normalize='maybe' must be true or false"),
+        (["--hyperparams", "normalize=maybe"], "normalize='maybe' must be true, false or a dict"),
         (["--env-kwargs", "frictoin=gms"], "frictoin"),
         (["--env-kwargs", "randomize={backlash_mm: [0, 1.05]}"], "backlash_mm"),
     ],

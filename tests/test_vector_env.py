@@ -20,7 +20,7 @@ def test_make_vec_returns_native_vector_env():
     assert isinstance(vec.unwrapped, PreslidingAxisVectorEnv)
     assert vec.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
     assert vec.observation_space.shape == (3, 7) and vec.action_space.shape == (3, 1)
-    assert vec.unwrapped.max_episode_steps == 1400
+    assert vec.unwrapped.max_episode_steps == presliding_env.SAFETY_STEP_LIMIT
 
 
 @pytest.mark.parametrize(
@@ -131,13 +131,57 @@ def test_parallel_and_serial_kernels_agree():
             np.testing.assert_array_equal(x, y)
 
 
+def _schema(info, batch=None):
+    """{key: (dtype kind, shape)} of the non-mask entries."""
+    out = {}
+    for key, value in info.items():
+        if key.startswith("_") or key in ("final_obs", "final_info"):
+            continue
+        arr = np.asarray(value)
+        assert arr.dtype != object, key
+        out[key] = (arr.dtype.kind if arr.dtype.kind != "i" else "f", arr.shape)
+    return out
+
+
+@pytest.mark.parametrize("env_id", ["PreslidingAxis-v0", "PreslidingAxisFFFO-v0", "PreslidingAxisTorque-v0",
+                                    "PreslidingAxisProfile-v0"])  # fmt: skip
+def test_single_env_info_is_flat_and_constant(env_id):
+    from presliding_env.envs.episode import INFO_KEYS
+
+    env = gym.make(env_id, privileged=True)
+    _, info = env.reset(seed=0)
+    first = _schema(info)
+    assert set(first) == set(INFO_KEYS)
+    for _ in range(30):
+        *_, info = env.step(env.action_space.sample())
+        assert _schema(info) == first
+    assert info["distance_mm"] == env.unwrapped.episode.move.distance_mm
+
+
+@pytest.mark.parametrize("mode", ["NextStep", "SameStep", "Disabled"])
+def test_vector_info_is_flat_and_constant_in_every_autoreset_mode(mode):
+    from presliding_env.envs.episode import INFO_KEYS
+
+    venv = PreslidingAxisVectorEnv(num_envs=3, autoreset_mode=mode, max_episode_steps=20, hold_s=0.02)
+    _, info = venv.reset(seed=0)
+    first = _schema(info)
+    assert set(first) == set(INFO_KEYS) and all(shape[0] == 3 for _, shape in first.values())
+    for _ in range(60):
+        *_, info = venv.step(np.zeros((3, 1)))
+        assert _schema(info) == first
+        if "final_info" in info:
+            assert _schema(info["final_info"]) == first
+
+
 def test_single_and_vector_info_share_one_schema_and_values():
     from presliding_env.envs.episode import INFO_KEYS
 
     single = gym.make("PreslidingAxis-v0", max_episode_steps=300)
     vec = PreslidingAxisVectorEnv(num_envs=2, max_episode_steps=300)
-    single.reset(seed=4)
-    vec.reset(seed=4)
+    _, i1 = single.reset(seed=4)
+    _, iv = vec.reset(seed=4)
+    for key in INFO_KEYS:
+        assert np.array_equal(np.asarray(iv[key][0]), np.asarray(i1[key])), key
     rng = np.random.default_rng(0)
     for _ in range(200):
         a = rng.uniform(-1.5, 1.5, (2, 1)).astype(np.float32)  # some clipped
@@ -146,8 +190,8 @@ def test_single_and_vector_info_share_one_schema_and_values():
         assert set(i1) == set(INFO_KEYS)
         assert {k for k in iv if not k.startswith("_")} == set(INFO_KEYS)
         for key in INFO_KEYS:
-            assert iv[key].shape == (2,)
-            assert iv[key][0] == i1[key], key
+            assert iv[key].shape[0] == 2
+            assert np.array_equal(np.asarray(iv[key][0]), np.asarray(i1[key])), key
 
 
 def test_vector_trajectory_is_public_and_matches_the_single_env():

@@ -1,15 +1,12 @@
-# PPO on the native vector env (many envs, one numba call per step); see sac.yml for run keys.
+# PPO in RL Zoo's format (see sac.yml), many envs of the native vector env.
 PreslidingAxis-v0: &ppo_residual
   n_timesteps: 300000
   n_envs: 64
-  normalize: true
-  max_episode_steps: 2000
+  normalize: {norm_obs: true, norm_reward: false}
   env_kwargs:
     randomize: mild
     max_distance_mm: 200.0
     hold_s: 0.25
-  eval_freq: 20000
-  checkpoint_freq: 20000
   policy: MlpPolicy
   learning_rate: 3.0e-4
   n_steps: 128
@@ -25,3 +22,8 @@ PreslidingAxis-v0: &ppo_residual
 
 PreslidingAxisFFFO-v0:
   <<: *ppo_residual
+
+agents_run_settings:  # python -m agents train only (RL Zoo reads just the env entries)
+  eval_freq: 20000
+  checkpoint_freq: 20000
+  keep_checkpoints: 3

@@ -1,18 +1,17 @@
-# SAC hyperparameters per env id (RL Zoo style).  Run settings (used by agents/train.py):
-#   n_timesteps, n_envs (native vector env), normalize (VecNormalize on observations),
-#   max_episode_steps, env_kwargs, eval_freq / checkpoint_freq (env steps).
-# Every other key goes to the SB3 constructor.  Override with `--hyperparams key=value`.
+# SAC hyperparameters per env id, in RL Baselines3 Zoo's format: both `python -m agents train`
+# and `python -m rl_zoo3.train --gym-packages presliding_env --conf-file agents/configs/sac.yml`
+# load this file, with the same meaning.  Zoo keys: n_timesteps, n_envs, policy, normalize
+# (here observations only, as a dict), env_kwargs; every other key of an env entry goes to the
+# SB3 constructor.  Project-only run settings are in `agents_run_settings`, which Zoo ignores.
+# Override with `--hyperparams key=value` / `--env-kwargs key=value`.
 PreslidingAxis-v0: &sac_residual
   n_timesteps: 300000
   n_envs: 4
-  normalize: true
-  max_episode_steps: 2000
+  normalize: {norm_obs: true, norm_reward: false}
   env_kwargs:
     randomize: mild
     max_distance_mm: 200.0
     hold_s: 0.25
-  eval_freq: 20000
-  checkpoint_freq: 20000
   policy: MlpPolicy
   learning_rate: 3.0e-4
   buffer_size: 1000000
@@ -28,3 +27,8 @@ PreslidingAxis-v0: &sac_residual
 
 PreslidingAxisFFFO-v0:
   <<: *sac_residual
+
+agents_run_settings:  # python -m agents train only (RL Zoo reads just the env entries)
+  eval_freq: 20000
+  checkpoint_freq: 20000
+  keep_checkpoints: 3

@@ -1,15 +1,12 @@
-# TD3 — same schedule as sac.yml; `action_noise: <sigma>` becomes NormalActionNoise(0, sigma).
+# TD3 in RL Zoo's format (see sac.yml); noise_type / noise_std are Zoo's action-noise keys.
 PreslidingAxis-v0: &td3_residual
   n_timesteps: 300000
   n_envs: 4
-  normalize: true
-  max_episode_steps: 2000
+  normalize: {norm_obs: true, norm_reward: false}
   env_kwargs:
     randomize: mild
     max_distance_mm: 200.0
     hold_s: 0.25
-  eval_freq: 20000
-  checkpoint_freq: 20000
   policy: MlpPolicy
   learning_rate: 1.0e-3
   buffer_size: 1000000
@@ -19,9 +16,15 @@ PreslidingAxis-v0: &td3_residual
   tau: 0.005
   train_freq: 1
   gradient_steps: 4
-  action_noise: 0.1
+  noise_type: normal
+  noise_std: 0.1
   policy_kwargs:
     net_arch: [64, 64]
 
 PreslidingAxisFFFO-v0:
   <<: *td3_residual
+
+agents_run_settings:  # python -m agents train only (RL Zoo reads just the env entries)
+  eval_freq: 20000
+  checkpoint_freq: 20000
+  keep_checkpoints: 3

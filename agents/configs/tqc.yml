@@ -1,15 +1,12 @@
-# TQC (sb3-contrib) — same schedule as sac.yml; see that file for the run keys.
+# TQC (sb3-contrib) in RL Zoo's format (see sac.yml).
 PreslidingAxis-v0: &tqc_residual
   n_timesteps: 300000
   n_envs: 4
-  normalize: true
-  max_episode_steps: 2000
+  normalize: {norm_obs: true, norm_reward: false}
   env_kwargs:
     randomize: mild
     max_distance_mm: 200.0
     hold_s: 0.25
-  eval_freq: 20000
-  checkpoint_freq: 20000
   policy: MlpPolicy
   learning_rate: 3.0e-4
   buffer_size: 1000000
@@ -26,3 +23,8 @@ PreslidingAxis-v0: &tqc_residual
 
 PreslidingAxisFFFO-v0:
   <<: *tqc_residual
+
+agents_run_settings:  # python -m agents train only (RL Zoo reads just the env entries)
+  eval_freq: 20000
+  checkpoint_freq: 20000
+  keep_checkpoints: 3

@@ -49,13 +49,16 @@ class PreslidingAxisEnv(gym.Env):
         motion) — an optional overshoot penalty (default 0) — and
         ``r_e = 1`` if |e| ≤ 0.01 mm else ``max(−1, −0.5·log10(|e|/0.01 mm))`` on the measured
         error e.  The terms are ``info["reward_error"]``, ``["reward_action"]``, ``["reward_rate"]``,
-        ``["reward_overshoot"]``; they add up to the reward.  An end-stop termination costs the worst
+        ``["reward_overshoot"]``; they add up to the reward.  The info has the same flat keys at
+        reset and at every step (:data:`presliding_env.envs.episode.INFO_KEYS`): scalars, plus the
+        episode's constant ``distance_mm`` and ``plant_params`` vector.  An end-stop termination costs the worst
         per-step reward for every remaining step, so it is never cheaper than staying.
 
         ## Starting State
         At rest at a random position, friction virgin; ``reset(options={"distance_mm": d})``
         fixes the move, ``{"start_mm": x}`` the start, ``{"approach_mm": a}`` a prior move (friction
-        history), ``{"params": {...}}`` the plant parameters (as reported in ``info["params"]``).
+        history), ``{"params": {...}}`` the plant parameters (``env.unwrapped.episode.params_info`` of
+        an earlier episode).
 
         ## Episode End
         ``terminated`` when the table hits an end stop; ``truncated`` on the step that uses the
@@ -153,14 +156,13 @@ class PreslidingAxisEnv(gym.Env):
             )
             ref = self._draw_reference(options)
         self._begin_episode(build_params(axis, friction, sensors, self.controller), ref, params_info)
-        return self.episode.obs.astype(np.float32), {
-            "params": self.episode.params_info,
-            "distance_mm": self.episode.move.distance_mm,
-        }
+        return self.episode.obs.astype(np.float32), self._info(-1)
 
     def _begin_episode(self, p: np.ndarray, ref: Reference, params_info: dict[str, Any] | None = None) -> None:
         scalars = new_episode_array(self.torque_scale, self.w_action, self.w_rate, self.privileged, self.w_overshoot)
         self.episode = Episode.new(p, ref, self.np_random, self.n_obs, scalars, params_info)
+        self._distance = float(self.episode.move.distance_mm)
+        self._plant_params = p.copy()
 
     # -- stepping ---------------------------------------------------------------------------
     def step(self, action):
@@ -174,12 +176,21 @@ class PreslidingAxisEnv(gym.Env):
             e.state, e.params, e.x_ref, e.v_ref, e.noise, e.scalars, a, e.obs, e.record, i
         )
         e.n_recorded = i + 1
+        info = self._info(k)
+        return e.obs.astype(np.float32), float(reward), bool(terminated), bool(reference_done and not terminated), info
+
+    def _info(self, k: int) -> dict[str, Any]:
+        """The info of step ``k`` (−1: reset); keys ``presliding_env.envs.episode.INFO_KEYS``."""
+        e = self.episode
         sv, ev = e.state.tolist(), e.scalars.tolist()  # one conversion each instead of one per value
-        info = step_info(sv, e.params[L.TS].item(), ev, k, e.x_ref[int(ev[EP_K])].item())
+        info = step_info(
+            sv, e.params[L.TS].item(), ev, k, e.x_ref[int(ev[EP_K])].item(), self._distance, self._plant_params
+        )
         info["in_band"] = bool(info["in_band"])
         info["is_success"] = bool(info["is_success"])
         info["clipped_actions"] = int(info["clipped_actions"])
-        return e.obs.astype(np.float32), float(reward), bool(terminated), bool(reference_done and not terminated), info
+        info["plant_params"] = self._plant_params.copy()
+        return info
 
     def trajectory(self) -> np.ndarray:
         """Recorded rows so far (columns ``presliding_env.simulate.REC_*``); see also ``episode.trajectory()``."""

@@ -56,7 +56,11 @@ INFO_KEYS = (
     "reward_overshoot",
     "clipped_actions",  # out-of-range actions clipped so far this episode
     "is_success",  # in the band for the last 50 ms, after the scored move's stop
+    "distance_mm",  # signed distance of the episode's scored move (constant over the episode)
+    "plant_params",  # the episode's packed parameter vector (constant; names: PARAMS_NAMES)
 )
+
+PARAMS_NAMES = dict(L.PARAMS.slots)  # slot name -> index into info["plant_params"]
 
 
 @dataclass
@@ -90,6 +94,7 @@ class Episode:
         noise = rng.standard_normal(n + REF_PAD) if params[L.NOISE_STD] > 0 else np.zeros(n + REF_PAD)
         scalars[EP_N_STEPS] = n
         scalars[EP_END_STEP] = reference.moves[reference.measured[-1]].end_step
+        scalars[EP_ERROR] = reference.x_ref_mm[0] - reference.start_mm  # at rest on the reference
         ep = cls(
             state=initial_state(params, reference.start_mm),
             params=params,
@@ -131,9 +136,13 @@ class Episode:
         return Trajectory(self.record[: self.n_recorded].copy(), self.reference, self.params.copy(), self.state.copy())
 
 
-def step_info(s: Any, p_ts: Any, ep: Any, step_k: Any, reference_mm: Any) -> dict[str, Any]:
+def step_info(
+    s: Any, p_ts: Any, ep: Any, step_k: Any, reference_mm: Any, distance_mm: Any, plant_params: Any
+) -> dict[str, Any]:
     """The info of step ``step_k`` from the state ``s`` after it, the control period ``p_ts``
-    and the episode scalars ``ep``; ``reference_mm`` is the reference of the next step.
+    and the episode scalars ``ep``; ``reference_mm`` is the reference of the next step;
+    ``distance_mm`` and ``plant_params`` are the episode's constants.  At reset (``step_k``
+    −1) the same keys describe the initial state.
 
     Works on 1-D rows given as lists (``s.tolist()``: Python scalars, the single env) and on
     transposed stacked arrays (``states.T``: one value per sub-env, the vector env).
@@ -155,6 +164,8 @@ def step_info(s: Any, p_ts: Any, ep: Any, step_k: Any, reference_mm: Any) -> dic
         "reward_overshoot": ep[EP_R_OVERSHOOT],
         "clipped_actions": ep[EP_CLIPPED],
         "is_success": (ep[EP_IN_BAND_STEPS] * p_ts >= SUCCESS_HOLD_S) & (step_k >= ep[EP_END_STEP]),
+        "distance_mm": distance_mm,
+        "plant_params": plant_params,
     }
 
 

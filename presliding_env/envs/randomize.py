@@ -8,8 +8,8 @@ A spec is a dict (or preset name "mild" / "wide") with optional keys::
     noise_std_mm:   (lo, hi)
     models:         ["2sep", "gms", ...]   friction model drawn uniformly
 
-All draws come from the env's ``np_random``; the values are reported in ``info["params"]``
-and ``reset(options={"params": info["params"]})`` replays them exactly.
+All draws come from the env's ``np_random``; the values are in ``env.unwrapped.episode.params_info``
+and ``reset(options={"params": env.unwrapped.episode.params_info})`` replays them exactly.
 """
 
 from __future__ import annotations
@@ -116,11 +116,12 @@ class Randomizer:
 
 
 def plant_from_info(fixed: Any) -> tuple[AxisParams, FrictionParams, SensorParams]:
-    """The plant of ``info["params"]`` (reset option ``params``), with errors that name it."""
+    """The plant of ``episode.params_info`` (reset option ``params``), with errors that name it."""
     if not isinstance(fixed, dict) or set(fixed) != {"axis", "friction", "sensors"}:
         got = sorted(fixed) if isinstance(fixed, dict) else type(fixed).__name__
         raise ValueError(
-            f"reset options: params must be a dict with keys axis, friction, sensors (as in info['params']), got {got}"
+            f"reset options: params must be a dict with keys axis, friction, sensors "
+            f"(as in env.unwrapped.episode.params_info), got {got}"
         )
     for key in ("axis", "sensors"):
         if not isinstance(fixed[key], dict):

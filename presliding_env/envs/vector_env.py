@@ -85,6 +85,7 @@ class PreslidingAxisVectorEnv(VectorEnv):
         self._active = np.ones(n, dtype=np.bool_)
         self._no_rec = np.zeros((n, 1, N_REC))
         self._step_k = np.zeros(n)
+        self._distance = np.zeros(n)
         self.record: np.ndarray | None = None  # (n, steps, N_REC) when recording (benchmark)
 
     # -- episode set-up -----------------------------------------------------------------------
@@ -113,6 +114,7 @@ class PreslidingAxisVectorEnv(VectorEnv):
         e = self.envs[i]
         _, info = e.reset(seed=seed, options=options)
         e.episode.move_into(self._states[i], self._params[i], self._ep[i], self._obs[i])
+        self._distance[i] = e.episode.move.distance_mm
         self._elapsed[i] = 0
         if e.episode.x_ref.size > self._width:
             self._ensure_width(e.episode.x_ref.size + REF_PAD)
@@ -138,14 +140,14 @@ class PreslidingAxisVectorEnv(VectorEnv):
         scenarios = options.pop("scenarios", None)
         if scenarios is not None and len(scenarios) != n:
             raise ValueError(f"reset: options['scenarios'] has {len(scenarios)} entries, num_envs={n}")
-        distances = np.zeros(n)
         for i in np.flatnonzero(mask):
             opt = {**options, "scenario": scenarios[i]} if scenarios is not None else options
-            distances[i] = self._reset_one(int(i), seeds[i], opt)["distance_mm"]
+            self._reset_one(int(i), seeds[i], opt)
         self._terminated[mask] = False
         self._truncated[mask] = False
         self._autoreset[mask] = False
-        info = {"distance_mm": distances, "_distance_mm": mask.copy()}
+        self._step_k[mask] = -1.0
+        info = self._info(mask)
         return self._obs.astype(np.float32), info
 
     # -- stepping -------------------------------------------------------------------------------
@@ -161,7 +163,7 @@ class PreslidingAxisVectorEnv(VectorEnv):
         else:
             resetting = np.zeros(self.num_envs, dtype=np.bool_)
         np.logical_not(resetting, out=self._active)
-        self._step_k = self._ep[:, EP_K].copy()
+        self._step_k = np.where(resetting, -1.0, self._ep[:, EP_K])
         if self.autoreset_mode == AutoresetMode.DISABLED:  # finished episodes stay frozen until reset
             self._active &= ~(self._terminated | self._truncated)
         rec = self.record if self.record is not None else self._no_rec
@@ -189,14 +191,16 @@ class PreslidingAxisVectorEnv(VectorEnv):
             self._terminated[~self._active] = False
             self._truncated[~self._active] = False
         done = self._terminated | self._truncated
-        info = self._info(self._active)
         if self.autoreset_mode == AutoresetMode.SAME_STEP and done.any():
-            info["final_obs"] = np.where(done[:, None], self._obs, 0.0).astype(np.float32)
-            info["_final_obs"] = done.copy()
-            info["final_info"] = self._info(done)
-            info["_final_info"] = done.copy()
+            final_obs = np.where(done[:, None], self._obs, 0.0).astype(np.float32)
+            final_info = self._info(done)
             for i in np.flatnonzero(done):
                 self._reset_one(int(i), None, None)
+            self._step_k[done] = -1.0
+            info = self._info(self._active)  # the done rows: their new episode's reset info
+            info.update(final_obs=final_obs, _final_obs=done.copy(), final_info=final_info, _final_info=done.copy())
+        else:
+            info = self._info(self._active | resetting)  # NEXT_STEP resets: their reset info
         self._autoreset = done.copy() if self.autoreset_mode == AutoresetMode.NEXT_STEP else np.zeros_like(done)
         return (
             self._obs.astype(np.float32),
@@ -209,7 +213,9 @@ class PreslidingAxisVectorEnv(VectorEnv):
     def _info(self, mask: np.ndarray) -> dict[str, Any]:
         k = self._ep[:, EP_K].astype(np.int64)
         reference = self._x_ref[np.arange(self.num_envs), k]
-        info = step_info(self._states.T, self._params[:, L.TS], self._ep.T, self._step_k, reference)
+        info = step_info(
+            self._states.T, self._params[:, L.TS], self._ep.T, self._step_k, reference, self._distance, self._params
+        )
         for key in list(info):
             info[key] = np.array(info[key])  # own copies, not views of the stepped arrays
             info["_" + key] = mask.copy()

@@ -1,0 +1,55 @@
+"""The envs and configs from clients nobody here wrote: RL Baselines3 Zoo and torchrl."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIGS = sorted((ROOT / "agents" / "configs").glob("*.yml"))
+
+
+@pytest.mark.parametrize("config", CONFIGS, ids=lambda p: p.stem)
+def test_rl_zoo_trains_every_shipped_config(config, tmp_path):
+    pytest.importorskip("rl_zoo3")
+    if config.stem == "tqc":
+        pytest.importorskip("sb3_contrib")
+    cmd = [sys.executable, "-m", "rl_zoo3.train", "--algo", config.stem, "--env", "PreslidingAxis-v0",
+           "--gym-packages", "presliding_env", "--conf-file", str(config), "-n", "300", "--eval-freq", "-1",
+           "-f", str(tmp_path / "logs"), "--seed", "0"]  # fmt: skip
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    r = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, env=env, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "Normalization activated: {'norm_obs': True, 'norm_reward': False" in r.stdout  # our meaning
+    assert list((tmp_path / "logs" / config.stem).glob("PreslidingAxis-v0_*/PreslidingAxis-v0.zip"))
+
+
+@pytest.mark.parametrize("config", CONFIGS, ids=lambda p: p.stem)
+def test_agents_reads_the_same_configs_with_the_same_meaning(config):
+    pytest.importorskip("stable_baselines3")
+    if config.stem == "tqc":
+        pytest.importorskip("sb3_contrib")
+    from agents.config import load_config
+
+    run, kwargs = load_config(config.stem, "PreslidingAxis-v0")
+    assert run["normalize"] == {"norm_obs": True, "norm_reward": False}
+    assert run["eval_freq"] == 20000 and "eval_freq" not in kwargs
+    assert "noise_type" not in kwargs or kwargs["noise_type"] == "normal"
+
+
+def test_torchrl_batched_gym_env_and_wrapper_on_the_native_vector_env():
+    pytest.importorskip("torchrl")
+    from torchrl.envs import GymEnv, GymWrapper
+
+    from presliding_env.envs.vector_env import PreslidingAxisVectorEnv
+
+    env = GymEnv("presliding_env:PreslidingAxis-v0", num_envs=4)
+    td = env.rollout(100, break_when_any_done=False)
+    assert tuple(td.shape) == (4, 100) and "error_mm" in td.keys()
+    for mode in ("SameStep", "Disabled"):
+        wrapped = GymWrapper(PreslidingAxisVectorEnv(4, autoreset_mode=mode, max_episode_steps=30))
+        td = wrapped.rollout(100, break_when_any_done=False)
+        assert tuple(td.shape) == (4, 100)
+        assert int(td["next", "done"].sum()) >= 4
