@@ -43,6 +43,7 @@ class SB3VecEnv(VecEnv):
             raise ValueError("SB3VecEnv needs a vector env built with autoreset_mode='SameStep'")
         self.venv = env
         super().__init__(env.num_envs, env.single_observation_space, env.single_action_space)
+        self.render_mode = env.render_mode
         self._actions: np.ndarray | None = None
 
     def reset(self) -> np.ndarray:
@@ -73,6 +74,18 @@ class SB3VecEnv(VecEnv):
 
     def close(self) -> None:
         self.venv.close()
+
+    def get_images(self) -> Sequence[np.ndarray]:
+        """One frame per sub-env (drawn when indexed; see the native env's ``render``)."""
+        frames = self.venv.render()
+        if frames is None:
+            raise ValueError("SB3VecEnv.get_images: build the env with render_mode='rgb_array'")
+        return frames
+
+    def render(self, mode: str | None = None) -> np.ndarray | None:
+        """Sub-env 0's frame (what SB3's ``VecVideoRecorder`` records), not a tile of all."""
+        frames = self.venv.render()
+        return None if frames is None else frames[0]
 
     def _indices(self, indices: VecEnvIndices) -> Sequence[int]:
         if indices is None:

@@ -7,6 +7,8 @@ from pathlib import Path
 
 import pytest
 
+import presliding_env  # noqa: F401  (registers the ids)
+
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = sorted((ROOT / "agents" / "configs").glob("*.yml"))
 
@@ -53,3 +55,49 @@ def test_torchrl_batched_gym_env_and_wrapper_on_the_native_vector_env():
         td = wrapped.rollout(100, break_when_any_done=False)
         assert tuple(td.shape) == (4, 100)
         assert int(td["next", "done"].sum()) >= 4
+
+
+def test_vector_record_video_and_sb3_video_recorder(tmp_path):
+    pytest.importorskip("moviepy")
+    import gymnasium as gym
+    import numpy as np
+    from gymnasium.wrappers.vector import RecordVideo
+
+    venv = gym.make_vec("PreslidingAxis-v0", num_envs=4, vectorization_mode="vector_entry_point",
+                        render_mode="rgb_array", hold_s=0.03, max_distance_mm=0.5)  # fmt: skip
+    frames = venv.render()
+    assert len(frames) == 4
+    venv = RecordVideo(venv, str(tmp_path / "gym"), episode_trigger=lambda e: e == 0, record_first_only=True)
+    venv.reset(seed=0)
+    for _ in range(120):
+        venv.step(np.zeros((4, 1)))
+    venv.close()
+    assert list((tmp_path / "gym").glob("*.mp4"))
+
+    pytest.importorskip("stable_baselines3")
+    from stable_baselines3.common.vec_env import VecVideoRecorder
+
+    from presliding_env.sb3 import SB3VecEnv
+
+    sb3 = SB3VecEnv("PreslidingAxis-v0", n_envs=2, render_mode="rgb_array", hold_s=0.03)
+    assert len(sb3.get_images()) == 2 and sb3.render().shape == (480, 640, 3)
+    rec = VecVideoRecorder(sb3, str(tmp_path / "sb3"), record_video_trigger=lambda s: s == 0, video_length=50)
+    rec.reset()
+    for _ in range(60):
+        rec.step(np.zeros((2, 1)))
+    rec.close()
+    assert list((tmp_path / "sb3").glob("*.mp4"))
+
+
+def test_frames_show_the_episode_so_far():
+    import gymnasium as gym
+    import numpy as np
+
+    env = gym.make("PreslidingAxis-v0", render_mode="rgb_array")
+    env.reset(seed=0)
+    blank = env.render()
+    for _ in range(100):
+        env.step(np.zeros(1, np.float32))
+    frame = env.render()
+    assert frame.shape == (480, 640, 3) and frame.dtype == np.uint8
+    assert (frame != blank).any(axis=2).sum() > 200  # traces were painted

@@ -199,9 +199,12 @@ class PreslidingAxisEnv(gym.Env):
     def render(self):
         if self.render_mode != "rgb_array":
             return None
-        from .render import render_episode
+        from .render import EpisodeRenderer
 
-        return render_episode(self.trajectory(), self.episode.reference.dt)
+        if getattr(self, "_renderer", None) is None:
+            self._renderer = EpisodeRenderer()
+        e = self.episode
+        return self._renderer.frame(self.trajectory(), e.reference.n_steps, e.reference.dt, e.params[L.U_MAX])
 
     def close(self) -> None:
         self.episode.n_recorded = 0

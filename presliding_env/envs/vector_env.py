@@ -9,6 +9,7 @@ reproduces ``PreslidingAxisEnv`` reset with seed ``s + i`` exactly (tested in lo
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -38,7 +39,7 @@ class PreslidingAxisVectorEnv(VectorEnv):
     sub-env's recorded episode.
     """
 
-    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": ["rgb_array"], "render_fps": 30}
 
     def __init__(
         self,
@@ -59,8 +60,11 @@ class PreslidingAxisVectorEnv(VectorEnv):
         self.parallel = self.num_envs >= PARALLEL_MIN_ENVS if parallel is None else bool(parallel)
         self._kernel = vector_step if self.parallel else vector_step_serial
         self.metadata = {**self.metadata, "autoreset_mode": self.autoreset_mode}
-        env_kwargs.pop("render_mode", None)
+        self.render_mode = env_kwargs.pop("render_mode", None)
+        if self.render_mode not in (None, "rgb_array"):
+            raise ValueError(f"PreslidingAxisVectorEnv: render_mode={self.render_mode!r}; choose None or 'rgb_array'")
         self.envs = [PreslidingAxisEnv(**env_kwargs) for _ in range(self.num_envs)]
+        self._renderers: dict[int, Any] = {}
         self.single_observation_space = self.envs[0].observation_space
         self.single_action_space = self.envs[0].action_space
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
@@ -101,6 +105,11 @@ class PreslidingAxisVectorEnv(VectorEnv):
         self._width = width
         for i in range(n):
             self._load_reference(i)
+        if self.render_mode == "rgb_array" and (self.record is None or self.record.shape[1] < width):
+            grown = np.zeros((n, width, N_REC))
+            if self.record is not None:
+                grown[:, : self.record.shape[1]] = self.record
+            self.record = grown  # rendering records every sub-env's episode
 
     def _load_reference(self, i: int) -> None:
         """Copy sub-env i's padded reference and noise into row i (padded to the row width)."""
@@ -221,6 +230,23 @@ class PreslidingAxisVectorEnv(VectorEnv):
             info["_" + key] = mask.copy()
         return info
 
+    # -- rendering --------------------------------------------------------------------------
+    def render(self) -> Sequence[np.ndarray] | None:  # type: ignore[override]
+        """One frame per sub-env (gymnasium's vector ``RecordVideo``), drawn only when indexed:
+        ``render()[0]`` costs one frame whatever ``num_envs`` is."""
+        if self.render_mode != "rgb_array":
+            return None
+        return _Frames(self)
+
+    def render_one(self, i: int) -> np.ndarray:
+        from .render import EpisodeRenderer
+
+        renderer = self._renderers.setdefault(i, EpisodeRenderer())
+        e = self.envs[i].episode
+        steps = int(self._elapsed[i]) if self.record is not None else 0
+        rows = self.record[i, : min(steps, e.reference.n_steps)] if self.record is not None else np.zeros((0, N_REC))
+        return renderer.frame(rows, e.reference.n_steps, e.reference.dt, self._params[i, L.U_MAX])
+
     # -- reading episodes -------------------------------------------------------------------
     @property
     def elapsed_steps(self) -> np.ndarray:
@@ -241,6 +267,23 @@ class PreslidingAxisVectorEnv(VectorEnv):
 
     def close_extras(self, **kwargs: Any) -> None:
         self.envs = []
+
+
+class _Frames(Sequence):
+    """Lazy per-sub-env frames of a vector env."""
+
+    def __init__(self, venv: PreslidingAxisVectorEnv) -> None:
+        self.venv = venv
+
+    def __len__(self) -> int:
+        return self.venv.num_envs
+
+    def __getitem__(self, i):  # type: ignore[override]
+        if isinstance(i, slice):
+            return [self.venv.render_one(j) for j in range(*i.indices(len(self)))]
+        if not -len(self) <= i < len(self):
+            raise IndexError(i)
+        return self.venv.render_one(i % len(self))
 
 
 __all__ = ["PreslidingAxisVectorEnv"]
