@@ -1,4 +1,7 @@
-"""python -m agents {train,evaluate,compare,sweep,curves,ship,convert} — learned residual compensators (see --help)."""
+"""python -m agents {train,evaluate,compare,sweep,tune,curves,ship,convert}: learned residual compensators.
+
+See ``--help`` of each subcommand.
+"""
 
 from __future__ import annotations
 
@@ -90,40 +93,42 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    """Train every (algo, seed) at one step budget, ``--jobs`` at a time, then plot the curves."""
-    import subprocess
-    import time
+    """Every (algo, seed) at one step budget as a Ray Tune trial, then the learning curves."""
+    from .sweep import run_sweep
 
-    runs: list[Path] = []
-    procs: list[tuple[str, int, subprocess.Popen]] = []
-    pending = [(a, s) for a in args.algos for s in args.seeds]
-    t0 = time.perf_counter()
-    while pending or procs:
-        while pending and len(procs) < args.jobs:
-            algo, seed = pending.pop(0)
-            out = args.out / f"{algo}-seed{seed}"
-            runs.append(out)
-            cmd = [sys.executable, "-m", "agents", "train", "--algo", algo, "--env", args.env, "--seed", str(seed)]
-            cmd += ["--timesteps", str(args.timesteps), "--out", str(out), "--threads", "1", "--no-progress"]
-            resuming = (out / "config.json").exists()
-            cmd += ["--resume"] if resuming else []
-            if args.hyperparams and not resuming:
-                cmd += ["--hyperparams", *args.hyperparams]
-            out.mkdir(parents=True, exist_ok=True)
-            log = (out / "train.log").open("a")
-            procs.append((algo, seed, subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT)))
-            print(f"[{time.perf_counter() - t0:7.0f} s] started {algo} seed {seed} -> {out}", flush=True)
-        for item in list(procs):
-            if item[2].poll() is not None:
-                procs.remove(item)
-                status = "done" if item[2].returncode == 0 else f"FAILED ({item[2].returncode}, see train.log)"
-                print(f"[{time.perf_counter() - t0:7.0f} s] {item[0]} seed {item[1]} {status}", flush=True)
-        time.sleep(2)
+    runs = run_sweep(
+        args.algos, args.seeds, args.env, args.timesteps, args.out, args.hyperparams, args.address, args.cpus_per_trial
+    )
     from .curves import plot_learning_curves
 
-    plot_learning_curves(runs, args.out / "learning_curves.png")
-    print(f"wrote {args.out / 'learning_curves.png'}")
+    done = [r for r in runs if (r / "evaluations.jsonl").exists()]
+    if done:
+        plot_learning_curves(done, args.out / "learning_curves.png")
+        print(f"wrote {args.out / 'learning_curves.png'} ({len(done)} of {len(runs)} runs)")
     return 0
+
+
+def cmd_tune(args: argparse.Namespace) -> int:
+    """Optuna search (Tune search algorithm) with ASHA stopping on the evaluation's median settling."""
+    from .sweep import run_tune
+
+    best = run_tune(
+        args.algo, args.trials, args.env, args.timesteps, args.out, args.address, args.cpus_per_trial, args.seed,
+        hyperparams=args.hyperparams,
+    )  # fmt: skip
+    print(
+        f"best median settling {best['median_settling_ms']:.1f} ms with --hyperparams "
+        + " ".join(f"'{o}'" for o in best["overrides"])
+    )
+    print(f"wrote {args.out / 'best.json'}")
+    return 0
+
+
+def _add_ray_args(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--address", help="join a running Ray cluster ('auto' or HOST:PORT); default: an embedded local Ray"
+    )
+    parser.add_argument("--cpus-per-trial", type=positive_int, default=1, help="CPUs each trial reserves (default 1)")
 
 
 def cmd_ship(args: argparse.Namespace) -> int:
@@ -203,15 +208,39 @@ def build_parser() -> argparse.ArgumentParser:
     _add_benchmark_output_args(c, "write one settling-time panel per suite as PNG")
     c.set_defaults(func=cmd_compare)
 
-    w = sub.add_parser("sweep", help="train several algos x seeds at one step budget and plot learning curves")
+    w = sub.add_parser(
+        "sweep",
+        help="train algos x seeds at one step budget as Ray Tune trials, then plot learning curves",
+        description="Runs every (algo, seed) as a Ray Tune trial (embedded local Ray unless --address); each "
+        "writes the run folder agents train would. Interrupt it and run the same command again to finish the "
+        "unfinished trials from their checkpoints. Needs the sweep extra.",
+    )
     w.add_argument("--algos", type=parse_algos, default=["sac", "td3", "ppo"], help="comma list (default sac,td3,ppo)")
     w.add_argument("--seeds", type=parse_seeds, default=[0, 1, 2], help="e.g. 0-2 (default)")
     w.add_argument("--env", default=DEFAULT_ENV, help=f"registered env id (default {DEFAULT_ENV})")
     w.add_argument("--timesteps", type=positive_int, default=60000, help="steps per run (default 60000)")
     w.add_argument("--hyperparams", nargs="*", default=[], metavar="K=V", help="overrides for every run")
-    w.add_argument("--jobs", type=positive_int, default=2, help="runs at a time (default 2)")
     w.add_argument("--out", type=Path, default=Path("runs/sweep"), help="folder of the runs (default runs/sweep)")
+    _add_ray_args(w)
     w.set_defaults(func=cmd_sweep)
+
+    u = sub.add_parser(
+        "tune",
+        help="hyperparameter search: Optuna on Ray Tune, ASHA stopping on the median settling time",
+        description="Samples --trials hyperparameter sets (learning rate, gamma, net width, and batch size / tau or "
+        "epochs / clip range) with Optuna as Ray Tune's search algorithm; ASHA stops trials whose training "
+        "evaluation (median settling time, reduced settle suite, seed 1000) lags. Writes best.json. Needs the "
+        "sweep extra.",
+    )
+    u.add_argument("--algo", choices=ALGOS, default="sac", help="algorithm (default sac)")
+    u.add_argument("--trials", type=positive_int, default=8, help="hyperparameter sets to try (default 8)")
+    u.add_argument("--env", default=DEFAULT_ENV, help=f"registered env id (default {DEFAULT_ENV})")
+    u.add_argument("--timesteps", type=positive_int, default=60000, help="steps per trial at most (default 60000)")
+    u.add_argument("--seed", type=int, default=0, help="seed of the search and the trials (default 0)")
+    u.add_argument("--hyperparams", nargs="*", default=[], metavar="K=V", help="fixed overrides for every trial")
+    u.add_argument("--out", type=Path, default=Path("runs/tune"), help="folder of the trials (default runs/tune)")
+    _add_ray_args(u)
+    u.set_defaults(func=cmd_tune)
 
     z = sub.add_parser("ship", help="copy a run's model into agents/zoo/<name>/ with its benchmark evaluation")
     z.add_argument("--run", type=Path, required=True, help="run directory")
@@ -248,7 +277,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except ImportError as exc:
-        print(f"error: {exc}; install the agents extra: pip install -e '.[agents]' torch==2.13.0", file=sys.stderr)
+        if "sweep" in str(exc):
+            print(f"error: {exc}", file=sys.stderr)
+        else:
+            print(f"error: {exc}; install the agents extra: pip install -e '.[agents]' torch==2.13.0", file=sys.stderr)
         return 3
 
 

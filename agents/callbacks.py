@@ -44,8 +44,10 @@ class SettlingEvalCallback(BaseCallback):
         size: str = "reduced",
         seed: int = EVAL_SEED,
         verbose: int = 0,
+        on_evaluation: Any = None,
     ) -> None:
         super().__init__(verbose)
+        self.on_evaluation = on_evaluation
         self.run_dir = Path(run_dir)
         self.policy_env_kwargs = {k: v for k, v in env_kwargs.items() if k in POLICY_ENV_KEYS}
         self.eval_freq = eval_freq
@@ -95,6 +97,8 @@ class SettlingEvalCallback(BaseCallback):
             atomic_write(self.run_dir / "best_model.zip", lambda tmp: self.model.save(tmp))
             if vec_norm is not None:
                 save_vecnormalize(vec_norm, self.run_dir / ("best_" + VECNORM_FILE))
+        if self.on_evaluation is not None:
+            self.on_evaluation(row)
         if self.verbose:
             print(
                 f"eval @ {self.num_timesteps}: settled {100 * summary['fraction_settled']:.0f}%, "

@@ -17,6 +17,7 @@ import json
 import os
 import shutil
 import signal
+import threading
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -167,6 +168,10 @@ class StopOnSignal(BaseCallback):
         signal.signal(signal.SIGINT, signal.default_int_handler)
 
     def install(self) -> None:
+        """Take over SIGINT/SIGTERM (main thread only: a Ray Tune trial runs in a worker
+        thread, and Tune itself stops it)."""
+        if threading.current_thread() is not threading.main_thread():
+            return
         for sig in (signal.SIGINT, signal.SIGTERM):
             self._previous[sig] = signal.signal(sig, self._handler)
 

@@ -174,8 +174,11 @@ def train(
     progress_bar: bool = True,
     eval_suite_size: str = "reduced",
     verbose: int = 0,
+    on_evaluation: Any = None,
 ) -> Path:
     """Train and save; returns the run directory.  See the module docstring for its layout.
+
+    ``on_evaluation(row)`` is called after every training evaluation (Ray Tune reports it).
 
     ``algo``, ``env_id``, ``seed`` and ``n_envs`` default to "sac", ``PreslidingAxis-v0``, 0 and
     the config's; with ``resume`` they default to the run's and may not differ from it.
@@ -201,7 +204,20 @@ def train(
     created = not out.exists()
     out.mkdir(parents=True, exist_ok=True)
     try:
-        return _train(cls, algo, env_id, out, seed, run, algo_kwargs, resume, progress_bar, eval_suite_size, verbose)
+        return _train(
+            cls,
+            algo,
+            env_id,
+            out,
+            seed,
+            run,
+            algo_kwargs,
+            resume,
+            progress_bar,
+            eval_suite_size,
+            verbose,
+            on_evaluation,
+        )
     except TrainingInterrupted:
         raise
     except BaseException:
@@ -210,7 +226,9 @@ def train(
         raise
 
 
-def _train(cls, algo, env_id, out, seed, run, algo_kwargs, resume, progress_bar, eval_suite_size, verbose) -> Path:
+def _train(
+    cls, algo, env_id, out, seed, run, algo_kwargs, resume, progress_bar, eval_suite_size, verbose, on_evaluation=None
+) -> Path:
     from stable_baselines3.common.callbacks import CallbackList
 
     from .callbacks import SettlingEvalCallback
@@ -253,7 +271,14 @@ def _train(cls, algo, env_id, out, seed, run, algo_kwargs, resume, progress_bar,
     callbacks = CallbackList(
         [
             checkpoints,
-            SettlingEvalCallback(out, run["env_kwargs"], run["eval_freq"], size=eval_suite_size, verbose=verbose),
+            SettlingEvalCallback(
+                out,
+                run["env_kwargs"],
+                run["eval_freq"],
+                size=eval_suite_size,
+                verbose=verbose,
+                on_evaluation=on_evaluation,
+            ),
             stopper,
         ]
     )
