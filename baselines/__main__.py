@@ -1,4 +1,4 @@
-"""python -m baselines {benchmark,ilc,reproduce,calibration} — see --help."""
+"""python -m baselines {benchmark,ilc,distance-scan,reproduce,calibration} — see --help."""
 
 from __future__ import annotations
 
@@ -49,11 +49,8 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
         if not records:
             raise ValueError(f"--max-distance {args.max_distance} mm leaves no move of suite {args.suite}")
     summary = summarize(records, by=None if args.by == "controller" else args.by)
-    print(
-        format_table(
-            summary, f"suite={args.suite} seeds={args.seeds[0]}..{args.seeds[-1]} ({time.perf_counter() - t0:.1f} s)"
-        )
-    )
+    title = f"suite={args.suite} seeds={args.seeds[0]}..{args.seeds[-1]} ({time.perf_counter() - t0:.1f} s)"
+    print(format_table(summary, title, table_side=args.table))
     if args.json:
         print(write_json(args.json, records, summary))
     if args.csv:
@@ -91,6 +88,13 @@ def cmd_ilc(args: argparse.Namespace) -> int:
     if args.limits:
         print(f"limits of {args.bases[0]}-ilc (feed-forward learned on paper, then replayed unchanged):")
         print(format_limits(limits(ILC(base=args.bases[0]), args.iterations)))
+    return 0
+
+
+def cmd_distance_scan(args: argparse.Namespace) -> int:
+    from .distance_scan import format_scan, scan
+
+    print(format_scan(scan()))
     return 0
 
 
@@ -144,11 +148,13 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--size", choices=("full", "reduced"), default="full", help="reduced: fewer distances")
     b.add_argument(
         "--by",
-        choices=("controller", "approach"),
+        choices=("controller", "approach", "distance"),
         default="controller",
-        help="table rows: per controller (default), or per controller and approach history "
-        "(same / reverse / rest; 'reverse' starts right after a motion reversal, the presliding regime)",
+        help="table rows: per controller (default), per controller and approach history "
+        "(same / reverse / rest; 'reverse' starts right after a motion reversal, the presliding regime), "
+        "or per controller and |distance| band",
     )
+    b.add_argument("--table", action="store_true", help="also show settling measured at the table (true position)")
     b.add_argument("--max-distance", type=positive_mm, help="score only moves up to this |distance| [mm]")
     b.add_argument(
         "--ilc-iterations", type=iterations, default=40,
@@ -174,6 +180,8 @@ def build_parser() -> argparse.ArgumentParser:
     i.add_argument("--plot", type=Path, help="write the learning-curve PNG")
     i.add_argument("--limits", action="store_true", help="also measure the limits (shifted, faster, mismatch, noise)")
     i.set_defaults(func=cmd_ilc)
+    d = sub.add_parser("distance-scan", help="P-PI vs P-PI-FFFO over 5-120 mm moves and approach histories")
+    d.set_defaults(func=cmd_distance_scan)
     r = sub.add_parser("reproduce", help="the paper's figures (Figs 2-4, 8) and a markdown report")
     r.add_argument("--out", type=Path, default=Path("reports"), help="output folder (default reports/)")
     r.set_defaults(func=cmd_reproduce)

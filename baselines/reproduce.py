@@ -104,8 +104,32 @@ def fig8_profile(out: Path) -> list[dict]:
     return recs
 
 
+def hysteresis_loops(out: Path) -> dict[str, float]:
+    """Presliding loops of every presliding model along one path of nested partial reversals."""
+    from presliding_env.friction import hysteresis
+
+    plt = _plt()
+    path = [0.01, -0.01, 0.004, -0.002, 0.004, -0.01]  # a big loop with a nested minor loop
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    spans = {}
+    for model in ("2sep", "gms", "lugre", "dahl"):
+        x, f = hysteresis(model, path, speed_mm_s=1.0)
+        ax.plot(1e3 * x, f, lw=1.2, label=model)
+        spans[model] = float(f.max() - f.min())
+    ax.set_xlabel("displacement µm")
+    ax.set_ylabel("friction Nm")
+    ax.set_title("presliding hysteresis, ±10 µm with a nested minor loop (1 mm/s)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "hysteresis_loops.png", dpi=110)
+    plt.close(fig)
+    return spans
+
+
 def reproduce(out: Path) -> None:
     out.mkdir(parents=True, exist_ok=True)
+    hysteresis_loops(out)
     rl = fig2_root_locus(out)
     red = fig3_4_reduced_model(out)
     recs = fig8_profile(out)
@@ -154,4 +178,11 @@ def reproduce(out: Path) -> None:
             f"{verdict}: {why} (docs/default-axis.md, `python -m baselines calibration`).",
             "",
         ]
+    lines += [
+        "## Presliding hysteresis of the friction models",
+        "",
+        "`hysteresis_loops.png`: `presliding_env.friction.hysteresis` drives each model through ±10 µm with a",
+        "nested minor loop (the path a hunting axis takes near its target).",
+        "",
+    ]
     (out / "report.md").write_text("\n".join(lines))

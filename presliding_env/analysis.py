@@ -5,9 +5,11 @@ P-PI with presliding gradient K = ∂F/∂z (seed eqs. 7–8)::
 
     m·x‴ + Kp·ẍ + (Ki + P·Kp + K)·ẋ + P·Ki·x = 0
 
-Routh (eq. 9): with all gains, m > 0 and K ≥ 0 the loop is stable iff
-(Ki + P·Kp + K)·Kp > m·P·Ki, which for K = 0 reads Kp·P + Kp²/Ki·... (seed eq. 9:
-Kp·P + Kp²·(1/Ki)·(Ki + K)/... ); we evaluate the full Routh array.
+Routh (seed eq. 9): with positive gains, m > 0 and K ≥ 0 the loop is stable iff
+(Ki + P·Kp + K)·Kp > m·P·Ki.  For K = 0, divided by P·Ki, that is Kp/P + Kp²/Ki > m; K ≥ 0
+only adds to the left side, so the frictionless condition is the binding one.  (The seed
+prints eq. 9 as Kp·P + Kp²/Ki > m; the Routh array gives Kp/P for the first term.)  The
+functions below evaluate the full Routh array.
 """
 
 from __future__ import annotations
@@ -62,7 +64,7 @@ def routh_stable(m: float, kp: float, ki: float, p: float, dfdz: float = 0.0) ->
 
 
 def routh_condition(m: float, kp: float, ki: float, p: float) -> bool:
-    """Seed eq. 9 in closed form: Kp·P + Kp²·P/Ki > m·P, i.e. (Ki + P·Kp)·Kp > m·P·Ki."""
+    """Seed eq. 9 in closed form for K = 0: (Ki + P·Kp)·Kp > m·P·Ki, i.e. Kp/P + Kp²/Ki > m."""
     _check(m, kp, ki, p, 0.0)
     return (ki + p * kp) * kp > m * p * ki
 

@@ -194,18 +194,44 @@ def approach_of(record: dict[str, Any]) -> str:
     return str(record.get("approach", "profile"))
 
 
+DISTANCE_BANDS = ((0.0, 0.1), (0.1, 1.0), (1.0, 10.0), (10.0, 100.0), (100.0, np.inf))
+
+
+def distance_band(record: dict[str, Any]) -> str:
+    """The |distance| band of a scored move: "<0.1 mm", "0.1–1 mm", …, "≥100 mm"."""
+    d = abs(float(record["distance_mm"]))
+    for lo, hi in DISTANCE_BANDS:
+        if lo <= d < hi:
+            return f"<{hi:g} mm" if lo == 0 else (f"≥{lo:g} mm" if hi == np.inf else f"{lo:g}–{hi:g} mm")
+    return "?"
+
+
+def _times(rs: list[dict[str, Any]], key: str) -> np.ndarray:
+    return np.array([np.inf if r.get(key) is None else r[key] for r in rs])
+
+
 def summarize(records: list[dict[str, Any]], by: str | None = None) -> list[dict[str, Any]]:
-    """Per controller (and per approach history with ``by="approach"``): moves, fraction
-    settled, median / p90 settling time (unsettled count as +inf), median overshoot, median IAE."""
-    if by not in (None, "approach"):
-        raise ValueError(f"by={by!r} is unknown; choose None or 'approach'")
+    """Per controller (and per approach history with ``by="approach"``, per |distance| band
+    with ``by="distance"``): moves, fraction settled, median / p90 settling time (unsettled
+    count as +inf), median overshoot, median IAE, and the same settling figures and the median
+    |final error| measured at the table (``table_*``) rather than at the motor encoder."""
+    groupers = {None: None, "approach": approach_of, "distance": distance_band}
+    if by not in groupers:
+        raise ValueError(f"by={by!r} is unknown; choose None, 'approach' or 'distance'")
+    key_of = groupers[by]
     out = []
     for c in dict.fromkeys(r["controller"] for r in records):
         mine = [r for r in records if r["controller"] == c]
-        groups = dict.fromkeys(approach_of(r) for r in mine) if by else {None: None}
+        if key_of is None:
+            groups: list[Any] = [None]
+        elif by == "distance":
+            present = {distance_band(r) for r in mine}
+            groups = [g for g in (distance_band({"distance_mm": lo}) for lo, _ in DISTANCE_BANDS) if g in present]
+        else:
+            groups = list(dict.fromkeys(key_of(r) for r in mine))
         for g in groups:
-            rs = [r for r in mine if g is None or approach_of(r) == g]
-            ts = np.array([np.inf if r["settling_time_s"] is None else r["settling_time_s"] for r in rs])
+            rs = [r for r in mine if key_of is None or key_of(r) == g]
+            ts = _times(rs, "settling_time_s")
             row: dict[str, Any] = {"controller": c} if g is None else {"controller": c, "group": g}
             row.update(
                 moves=len(rs),
@@ -215,5 +241,13 @@ def summarize(records: list[dict[str, Any]], by: str | None = None) -> list[dict
                 median_overshoot_mm=float(np.median([r["overshoot_mm"] for r in rs])),
                 median_iae_mm_s=float(np.median([r["iae_mm_s"] for r in rs])),
             )
+            if all("table_settling_time_s" in r for r in rs):
+                tt = _times(rs, "table_settling_time_s")
+                row.update(
+                    table_fraction_settled=float(np.mean(np.isfinite(tt))),
+                    table_median_settling_time_s=float(np.median(tt)),
+                    table_p90_settling_time_s=float(np.quantile(tt, 0.9, method="higher")),
+                    table_median_abs_final_error_mm=float(np.median([abs(r["table_final_error_mm"]) for r in rs])),
+                )
             out.append(row)
     return out

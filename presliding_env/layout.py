@@ -122,12 +122,13 @@ NOM_M, NOM_C, NOM_F_TAU, NOM_FC, NOM_FS, NOM_VS, NOM_DELTA, NOM_K, NOM_B = PARAM
         ("FB_SIGMA", "bearing_stiffness"),  # bearing Dahl stiffness [Nm/mm]
     )
 )
-ENC_RES, VEL_TAU, DELAY, NOISE_STD = PARAMS.block(
+ENC_RES, VEL_TAU, DELAY, NOISE_STD, FEEDBACK_TABLE = PARAMS.block(
     "sensor",
-    ("ENC_RES", "packed_resolution_mm"),  # encoder resolution [mm/count], 0 = no quantization
+    ("ENC_RES", "packed_resolution_mm"),  # position sensor resolution [mm/count], 0 = no quantization
     ("VEL_TAU", "velocity_filter_s"),  # velocity filter time constant [s], 0 = raw difference
     ("DELAY", "delay_steps"),  # 1.0 = one-sample computation delay
     ("NOISE_STD", "noise_std_mm"),  # encoder noise standard deviation [mm]
+    ("FEEDBACK_TABLE", "feedback_code"),  # 1.0 = the position sensor is a linear scale on the table
 )
 FRICTION_PARAM_SLOTS = 40
 FP0 = PARAMS.run("table_friction", "FP0", FRICTION_PARAM_SLOTS)  # FP0 holds the model id, then its fields

@@ -17,6 +17,7 @@ from .friction import FrictionParams, make_friction
 from .slots import pack_block
 
 AXIS_KINDS = ("two-mass", "rigid")
+FEEDBACK_SENSORS = ("motor", "table")
 MAX_NUT_OMEGA_H = 100.0  # largest nut-mode ω·h the two-mass integrator is allowed (see AxisParams)
 
 
@@ -47,7 +48,9 @@ class AxisParams:
 
     The total viscous damping 3.75e-4 is 1.2·m·Ki/Kp: the seed identifies its plant as a
     first-order element 1/(m·s + c) and its PI zero Ki/Kp = 10 1/s sits near c/m
-    (``docs/default-axis.md``); it also puts the loss torque at Table 1's 1480 mm/s near the rated 0.64 Nm.
+    (``docs/default-axis.md``).  That loss is high: 0.19 Nm (29 % of the rated 0.64 Nm) at
+    500 mm/s and 0.56 Nm (87 %) at 1480 mm/s; the value is kept for the linear design it implies,
+    not for its loss torque.
 
     For ``kind="rigid"`` the two inertias add up to one mass carrying both frictions and
     the backlash and screw fields are ignored.
@@ -159,9 +162,14 @@ class SensorParams:
     velocity_filter_s         s      0        first-order filter on the difference velocity, [0, 1]
     delay_steps               –      0        computation delay, 0 or 1 control period
     noise_std_mm              mm     0        Gaussian position noise before quantization, [0, 1]
+    feedback                  –      motor    "motor": rotary encoder on the motor (the seed's);
+                                              "table": a linear scale on the table
+    scale_resolution_mm       mm     1e-4     linear-scale resolution (feedback="table"), (0, 0.1]
     ========================  =====  =======  ===========================================
 
-    Resolution = lead_mm / encoder_counts_per_rev ≈ 0.305 µm by default.
+    Resolution = lead_mm / encoder_counts_per_rev ≈ 0.305 µm by default.  With
+    ``feedback="table"`` the controllers close the loop on the table position (through the
+    backlash), quantized to ``scale_resolution_mm``.
     """
 
     encoder_counts_per_rev: int = 65536
@@ -170,6 +178,8 @@ class SensorParams:
     velocity_filter_s: float = 0.0
     delay_steps: int = 0
     noise_std_mm: float = 0.0
+    feedback: str = "motor"
+    scale_resolution_mm: float = 1e-4
 
     def __post_init__(self) -> None:
         o = "SensorParams"
@@ -181,10 +191,23 @@ class SensorParams:
         s(self, "velocity_filter_s", check_range(o, "velocity_filter_s", self.velocity_filter_s, 0, 1, unit="s"))
         s(self, "delay_steps", check_int(o, "delay_steps", self.delay_steps, 0, 1))
         s(self, "noise_std_mm", check_range(o, "noise_std_mm", self.noise_std_mm, 0, 1, unit="mm"))
+        check_choice(o, "feedback", self.feedback, FEEDBACK_SENSORS)
+        s(
+            self,
+            "scale_resolution_mm",
+            check_range(o, "scale_resolution_mm", self.scale_resolution_mm, 0, 0.1, low_open=True, unit="mm"),
+        )
 
     @property
     def resolution_mm(self) -> float:
+        """Resolution of the feedback sensor [mm]: the motor encoder's count, or the scale's."""
+        if self.feedback == "table":
+            return self.scale_resolution_mm
         return self.lead_mm / self.encoder_counts_per_rev
+
+    @property
+    def feedback_code(self) -> float:
+        return 1.0 if self.feedback == "table" else 0.0
 
     def replace(self, **changes: Any) -> SensorParams:
         return replace(self, **changes)

@@ -13,22 +13,31 @@ def _row_label(s: dict[str, Any]) -> str:
     return f"{s['controller']} / {s['group']}" if "group" in s else str(s["controller"])
 
 
-def format_table(summary: list[dict[str, Any]], title: str = "") -> str:
-    """Plain-text table of a benchmark summary (settling times in ms)."""
+def format_table(summary: list[dict[str, Any]], title: str = "", table_side: bool = False) -> str:
+    """Plain-text table of a benchmark summary (settling times in ms); ``table_side`` adds the
+    same figures measured at the table (true table position) and its median |final error|."""
 
     def ms(x: float) -> str:
         return "never" if not math.isfinite(x) else f"{1e3 * x:.1f}"
 
     grouped = any("group" in s for s in summary)
-    width = 24 if grouped else 14
-    label = "controller / approach" if grouped else "controller"
+    width = 26 if grouped else 14
+    label = "controller / group" if grouped else "controller"
     head = f"{label:<{width}}{'moves':>7}{'settled':>9}{'median ms':>11}{'p90 ms':>9}{'overshoot µm':>14}"
+    if table_side:
+        head += f"{'table settled':>15}{'table median':>14}{'table p90':>11}{'table |e| µm':>14}"
     lines = ([title] if title else []) + [head, "-" * len(head)]
     for s in summary:
         lines.append(
             f"{_row_label(s):<{width}}{s['moves']:>7}{100 * s['fraction_settled']:>8.0f}%"
             f"{ms(s['median_settling_time_s']):>11}{ms(s['p90_settling_time_s']):>9}"
             f"{1e3 * s['median_overshoot_mm']:>14.1f}"
+            + (
+                f"{100 * s['table_fraction_settled']:>14.0f}%{ms(s['table_median_settling_time_s']):>14}"
+                f"{ms(s['table_p90_settling_time_s']):>11}{1e3 * s['table_median_abs_final_error_mm']:>14.1f}"
+                if table_side and "table_fraction_settled" in s
+                else ""
+            )
         )
     return "\n".join(lines)
 

@@ -1,4 +1,5 @@
-"""Encoder reading: noise, quantization to counts, difference velocity with optional filter."""
+"""Position sensor reading (motor encoder or table scale): noise, quantization to counts,
+difference velocity with optional filter."""
 
 from __future__ import annotations
 
@@ -26,9 +27,11 @@ def lowpass(prev: float, x: float, ts: float, tau: float) -> float:
 
 @kernel
 def sensor_read(s, p, noise: float) -> None:
-    """Sample the motor encoder; ``noise`` is a standard-normal draw scaled by NOISE_STD."""
+    """Sample the position sensor (motor encoder, or a linear scale on the table); ``noise`` is a
+    standard-normal draw scaled by NOISE_STD."""
     ts = p[L.TS]
-    x = quantize(s[L.X_M] + p[L.NOISE_STD] * noise, p[L.ENC_RES])
+    x_true = s[L.X_T] if p[L.FEEDBACK_TABLE] != 0.0 else s[L.X_M]
+    x = quantize(x_true + p[L.NOISE_STD] * noise, p[L.ENC_RES])
     if s[L.SENSOR_READY] == 0.0:
         s[L.X_MEAS_PREV] = x
         s[L.V_MEAS] = 0.0

@@ -85,7 +85,7 @@ def test_summarize_by_approach_partitions_the_moves():
     assert {x["group"] for x in groups} == {"same", "reverse", "rest"}
     assert sum(x["moves"] for x in groups) == summarize(rec)[0]["moves"]
     with pytest.raises(ValueError, match="by="):
-        summarize(rec, by="distance")
+        summarize(rec, by="speed")
 
 
 def test_without_friction_all_three_settle_alike():

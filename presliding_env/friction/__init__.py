@@ -58,5 +58,9 @@ __all__ = [
     "LuGreParams",
     "NoFrictionParams",
     "TwoSEPParams",
+    "hysteresis",
     "make_friction",
 ]
+
+
+from .loops import hysteresis  # noqa: E402  (after make_friction, which it uses)
