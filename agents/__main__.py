@@ -204,7 +204,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     c = sub.add_parser("compare", help="headline table: P-PI, P-PI-FFFO and the shipped agents on all suites")
     c.add_argument("--models", nargs="*", type=Path, help="agent directories (default: every agents/zoo/* model)")
-    c.add_argument("--suites", type=parse_suites, default=list(SUITES), help="comma list (default paper,settle,robust)")
+    c.add_argument("--suites", type=parse_suites, default=list(SUITES), help="comma list (default: every suite)")
     _add_benchmark_output_args(c, "write one settling-time panel per suite as PNG")
     c.set_defaults(func=cmd_compare)
 

@@ -55,15 +55,22 @@ class SettlingEvalCallback(BaseCallback):
         self.seed = seed
         self.best: tuple[float, float] | None = None
         self._next = 0
+        self._last_logged = 0
         log = self.run_dir / EVAL_FILE
         if log.exists():  # resumed run: keep the best score so far
             for line in log.read_text().splitlines():
                 row = json.loads(line)
                 key = score_key(row["summary"])
                 self.best = key if self.best is None or key > self.best else self.best
+                self._last_logged = max(self._last_logged, int(row["timesteps"]))
 
     def _on_training_start(self) -> None:
         self._next = (self.num_timesteps // self.eval_freq + 1) * self.eval_freq
+        due = (self.num_timesteps // self.eval_freq) * self.eval_freq
+        if due > self._last_logged and due > 0:
+            # resumed from a checkpoint saved at an evaluation step whose evaluation never
+            # finished (killed in between): do it now, so the curve has no hole
+            self.run_evaluation()
 
     def _on_step(self) -> bool:
         if self.num_timesteps >= self._next:

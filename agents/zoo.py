@@ -80,10 +80,21 @@ def ship(
         + f"\n# then: python -m agents ship --run runs/{name} --name {name}"
         + f"{' --final' if not model_file.name.startswith('best_') else ''}\n"
     )
-    agent = load_agent(dest, name=name)
+    write_evaluation(dest, name, seeds)
+    return dest
+
+
+def write_evaluation(dest: Path, name: str | None = None, seeds: tuple[int, ...] = (0,)) -> dict:
+    """(Re-)evaluate a zoo entry on every suite next to P-PI and P-PI-FFFO into evaluation.json.
+
+    The shipped file is what ``tests/test_zoo_drift.py`` holds the model to: re-running this
+    is for an intended change of the benchmark (a new suite, a fixed observation), never to
+    hide a drift.
+    """
+    agent = load_agent(dest, name=name or dest.name)
     evaluation = {}
     for suite in SUITES:
         records = benchmark_records([agent], suite, list(seeds))
         evaluation[suite] = {"summary": summarize(records), "records": records}
     (dest / "evaluation.json").write_text(json.dumps(evaluation, indent=1, default=float))
-    return dest
+    return evaluation

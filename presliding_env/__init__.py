@@ -15,7 +15,7 @@ from .friction import (
     TwoSEPParams,
     make_friction,
 )
-from .moves import MoveDistribution
+from .moves import DutyCycleDistribution, MoveDistribution
 from .params import AxisParams, SensorParams
 from .references import Reference, paper_profile, settling_move
 from .simulate import Trajectory, simulate, simulate_batch
@@ -30,6 +30,7 @@ __all__ = [
     "AxisParams",
     "Controller",
     "CoulombParams",
+    "DutyCycleDistribution",
     "DahlParams",
     "FrictionParams",
     "GMSParams",
@@ -60,11 +61,12 @@ def _register() -> None:
     # only a safety net above the longest reference any allowed setting makes (hold_s ≤ 100 s:
     # about 2e5 steps), so it can never cut a scored window.
     steps = SAFETY_STEP_LIMIT
-    specs = {
+    specs: dict[str, dict[str, object]] = {
         "PreslidingAxis-v0": {"base_controller": "p-pi"},
         "PreslidingAxisFFFO-v0": {"base_controller": "p-pi-fffo"},
         "PreslidingAxisTorque-v0": {"base_controller": "none"},
         "PreslidingAxisProfile-v0": {"task": "profile"},
+        "PreslidingAxisDuty-v0": {"task": "duty", "max_distance_mm": 200.0},
     }
     for env_id, kwargs in specs.items():
         if env_id not in registry:

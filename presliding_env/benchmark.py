@@ -20,7 +20,7 @@ import numpy as np
 from .control import Controller, make_controller
 from .friction import FrictionParams, make_friction
 from .metrics import move_metrics
-from .moves import MoveDistribution
+from .moves import DutyCycleDistribution, MoveDistribution
 from .params import AxisParams, SensorParams
 from .references import Reference, paper_profile
 from .simulate import Trajectory, simulate_batch
@@ -81,10 +81,42 @@ def make_suite(name: str, seed: int = 0, size: str = "full") -> list[Scenario]:
             tag = f"{model}/F×{f_scale}/m×{m_scale}/b={backlash * 1e3:.0f}µm"
             out.append(Scenario(f"robust/{nm.split('/', 1)[1]}/{tag}", ref, ax, fr, se, ("robust", model), ap))
         return out
-    raise ValueError(f"suite={name!r} is unknown; choose one of 'paper', 'settle', 'robust'")
+    if name == "duty":
+        return _duty_suite(rng, 24 if size == "full" else 8)
+    raise ValueError(f"suite={name!r} is unknown; choose one of {', '.join(map(repr, SUITES))}")
 
 
-SUITES = ("paper", "settle", "robust")
+DUTY_CYCLES = DutyCycleDistribution(max_moves=6, hold_s=0.3)  # the duty suite's cycles
+
+
+def _mismatch(rng: np.random.Generator) -> tuple[AxisParams, FrictionParams, SensorParams, str]:
+    """A plant drawn like the robust suite's: friction ×0.7/×1.3, inertia ×0.8/×1.2, backlash
+    0–40 µm, encoder noise, and a GMS or LuGre plant in half of the draws."""
+    f_scale = float(rng.choice([0.7, 1.3]))
+    m_scale = float(rng.choice([0.8, 1.2]))
+    backlash = float(rng.uniform(0.0, 0.04))
+    model = str(rng.choice(["2sep", "2sep", "gms", "lugre"]))
+    fr = make_friction(model).scaled(force_scale=f_scale, stiffness_scale=f_scale)
+    ax = AxisParams(motor_inertia=1.5e-5 * m_scale, table_inertia=1.6e-5 * m_scale, backlash_mm=backlash)
+    se = SensorParams(noise_std_mm=float(rng.uniform(0.0, 3e-4)))
+    return ax, fr, se, f"{model}/F×{f_scale}/m×{m_scale}/b={backlash * 1e3:.0f}µm"
+
+
+def _duty_suite(rng: np.random.Generator, n: int) -> list[Scenario]:
+    """``n`` seeded duty cycles (1–6 moves of 0.01–200 mm at 50–500 mm/s with 30 ms–1 s dwells,
+    short reversals among them), every stop scored; every third one on a mismatched plant."""
+    out = []
+    for i in range(n):
+        ref = DUTY_CYCLES.sample(rng)
+        if i % 3 == 2:
+            ax, fr, se, tag = _mismatch(rng)
+            out.append(Scenario(f"duty/cycle{i}/{tag}", ref, ax, fr, se, ("duty", "robust")))
+        else:
+            out.append(Scenario(f"duty/cycle{i}", ref, tags=("duty",)))
+    return out
+
+
+SUITES = ("paper", "settle", "robust", "duty")
 
 
 def _records_from_trajectory(

@@ -171,3 +171,69 @@ class MoveDistribution:
                     start = float(rng.uniform(lo, hi))
                     out.append(self.build(sign * d, a, start, dwell_s=self.dwell_s if a else 0.0))
         return out
+
+
+@dataclass(frozen=True)
+class DutyCycleDistribution:
+    """Random duty cycles: ``min_moves``–``max_moves`` moves in a row, every stop scored.
+
+    Each move has a log-uniform |distance| in [min_distance_mm, max_distance_mm] (a
+    ``reversal_fraction`` of them short, 5–200 µm, against the previous move: the hunting and
+    correction moves of a real cycle), a random direction that keeps it on the stroke, a
+    reference speed uniform in [min_speed_mm_s, max_speed_mm_s] and a dwell uniform in
+    [min_dwell_s, max_dwell_s] after it; the last stop is held ``hold_s``.
+    """
+
+    min_moves: int = 1
+    max_moves: int = 8
+    min_distance_mm: float = 0.01
+    max_distance_mm: float = 200.0
+    min_speed_mm_s: float = 50.0
+    max_speed_mm_s: float = 500.0
+    min_dwell_s: float = 0.03
+    max_dwell_s: float = 1.0
+    reversal_fraction: float = 0.2
+    margin_mm: float = 10.0
+    hold_s: float = 0.3
+
+    def __post_init__(self) -> None:
+        o = "DutyCycleDistribution"
+        from ._validate import check_int
+
+        check_int(o, "min_moves", self.min_moves, 1, 100)
+        check_int(o, "max_moves", self.max_moves, self.min_moves, 100)
+        check_range(o, "min_distance_mm", self.min_distance_mm, 0.0, 1e4, low_open=True, unit="mm")
+        check_range(o, "max_distance_mm", self.max_distance_mm, self.min_distance_mm, 1e4, unit="mm")
+        check_range(o, "min_speed_mm_s", self.min_speed_mm_s, 0.0, 1e5, low_open=True, unit="mm/s")
+        check_range(o, "max_speed_mm_s", self.max_speed_mm_s, self.min_speed_mm_s, 1e5, unit="mm/s")
+        check_range(o, "min_dwell_s", self.min_dwell_s, 0.0, 100.0, unit="s")
+        check_range(o, "max_dwell_s", self.max_dwell_s, self.min_dwell_s, 100.0, unit="s")
+        check_range(o, "reversal_fraction", self.reversal_fraction, 0.0, 1.0)
+        check_range(o, "margin_mm", self.margin_mm, 0.0, 1e4, unit="mm")
+        check_range(o, "hold_s", self.hold_s, 0.0, 100.0, low_open=True, unit="s")
+
+    def sample(self, rng: np.random.Generator, axis: AxisParams | None = None) -> Reference:
+        from .references import ProfileBuilder
+
+        axis = axis or AxisParams()
+        lo, hi = axis.stroke_min_mm + self.margin_mm, axis.stroke_max_mm - self.margin_mm
+        n = int(rng.integers(self.min_moves, self.max_moves + 1))
+        x = float(rng.uniform(lo, hi))
+        b = ProfileBuilder(x).hold(float(rng.uniform(self.min_dwell_s, self.max_dwell_s)))
+        last = 0.0
+        for j in range(n):
+            if j > 0 and rng.random() < self.reversal_fraction:
+                d = -np.sign(last) * float(np.exp(rng.uniform(np.log(0.005), np.log(0.2))))
+            else:
+                d = float(np.exp(rng.uniform(np.log(self.min_distance_mm), np.log(self.max_distance_mm))))
+                d *= float(rng.choice([-1.0, 1.0]))
+            if not lo <= x + d <= hi:  # turn it around to stay on the stroke
+                d = -d
+            d = float(np.clip(x + d, lo, hi) - x)
+            if d == 0.0:  # only on a stroke shorter than the margins allow
+                d = self.min_distance_mm if x + self.min_distance_mm <= hi else -self.min_distance_mm
+            speed = float(rng.uniform(self.min_speed_mm_s, self.max_speed_mm_s))
+            dwell = self.hold_s if j == n - 1 else float(rng.uniform(self.min_dwell_s, self.max_dwell_s))
+            b.move_to(x + d, speed).hold(max(dwell, 1e-3))
+            x, last = x + d, d
+        return b.build()  # every move scored

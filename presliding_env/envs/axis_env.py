@@ -13,7 +13,7 @@ from .. import layout as L
 from .._validate import check_bool, check_choice, check_range
 from ..control import make_controller
 from ..friction import make_friction
-from ..moves import MoveDistribution
+from ..moves import DutyCycleDistribution, MoveDistribution
 from ..params import AxisParams, SensorParams, build_params
 from ..references import Reference, paper_profile, settling_move
 from .episode import SUCCESS_HOLD_S, Episode, step_info  # noqa: F401  (SUCCESS_HOLD_S re-exported)
@@ -68,7 +68,7 @@ class PreslidingAxisEnv(gym.Env):
 
         ## Arguments
         ``base_controller`` ("p-pi", "pi-pi", "p-pi-fffo", "none"), ``friction`` (name, params or
-        dict), ``backlash_mm``, ``max_residual_nm`` (0, 1.9], ``task`` ("settle", "profile"),
+        dict), ``backlash_mm``, ``max_residual_nm`` (0, 1.9], ``task`` ("settle", "profile", "duty"),
         ``randomize`` (None, "mild", "wide" or a dict, see :mod:`presliding_env.envs.randomize`),
         ``privileged`` (bool), ``w_action``, ``w_rate``, ``w_overshoot`` (≥ 0), ``noise_std_mm``, ``quantize``,
         ``hold_s`` (settle window after the move), ``max_distance_mm``, ``render_mode``.
@@ -105,7 +105,7 @@ class PreslidingAxisEnv(gym.Env):
         self.max_residual_nm = check_range(
             "PreslidingAxisEnv", "max_residual_nm", max_residual_nm, 0.0, 1.9, low_open=True, unit="Nm"
         )
-        self.task = check_choice("PreslidingAxisEnv", "task", task, ("settle", "profile"))
+        self.task = check_choice("PreslidingAxisEnv", "task", task, ("settle", "profile", "duty"))
         self.randomizer = make_randomizer(randomize, self.friction, self.axis)
         self.privileged = check_bool("PreslidingAxisEnv", "privileged", privileged)
         self.w_action = check_range("PreslidingAxisEnv", "w_action", w_action, 0.0, 100.0)
@@ -115,6 +115,7 @@ class PreslidingAxisEnv(gym.Env):
         self.hold_s = check_range("PreslidingAxisEnv", "hold_s", hold_s, 0.01, 100.0, unit="s")
         self.max_distance_mm = check_range("PreslidingAxisEnv", "max_distance_mm", max_distance_mm, 0.01, 350.0)
         self.moves = MoveDistribution(max_distance_mm=self.max_distance_mm, hold_s=self.hold_s)
+        self.duty_cycles = DutyCycleDistribution(max_distance_mm=self.max_distance_mm, hold_s=self.hold_s)
         if render_mode is not None:
             check_choice("PreslidingAxisEnv", "render_mode", render_mode, ("rgb_array",))
         self.render_mode = render_mode
@@ -131,6 +132,11 @@ class PreslidingAxisEnv(gym.Env):
     def _draw_reference(self, options: dict[str, Any]) -> Reference:
         if self.task == "profile":
             return paper_profile()
+        if self.task == "duty":
+            unused = sorted(k for k in ("distance_mm", "start_mm", "approach_mm") if k in options)
+            if unused:
+                raise ValueError(f"reset options {unused} apply to task='settle', not to task='duty'")
+            return self.duty_cycles.sample(self.np_random, self.axis)
         move = self.moves.sample(
             self.np_random,
             self.axis,

@@ -33,6 +33,7 @@ from .kernels import (
     EP_R_OVERSHOOT,
     EP_R_RATE,
     EP_TORQUE_SCALE,
+    EP_TRACK_STOPS,
     EP_U,
     REF_PAD,
     write_obs,
@@ -94,6 +95,9 @@ class Episode:
         noise = rng.standard_normal(n + REF_PAD) if params[L.NOISE_STD] > 0 else np.zeros(n + REF_PAD)
         scalars[EP_N_STEPS] = n
         scalars[EP_END_STEP] = reference.moves[reference.measured[-1]].end_step
+        if len(reference.measured) > 1:  # several scored stops: obs 6 counts from the latest one
+            scalars[EP_TRACK_STOPS] = 1.0
+            scalars[EP_END_STEP] = n
         scalars[EP_ERROR] = reference.x_ref_mm[0] - reference.start_mm  # at rest on the reference
         ep = cls(
             state=initial_state(params, reference.start_mm),

@@ -53,7 +53,8 @@ EP_TORQUE_SCALE, EP_W_ACTION, EP_W_RATE, EP_PRIVILEGED = 5, 6, 7, 8
 # outputs of the last step, for info
 EP_ERROR, EP_U, EP_R_ERROR, EP_R_ACTION, EP_R_RATE, EP_CLIPPED = 9, 10, 11, 12, 13, 14
 EP_W_OVERSHOOT, EP_DIRECTION, EP_R_OVERSHOOT = 15, 16, 17  # direction: sign of the last reference motion
-N_EP = 18
+EP_TRACK_STOPS = 18  # 1.0: EP_END_STEP follows every stop of a multi-move reference (obs 6, is_success)
+N_EP = 19
 
 TERMINAL_STEP_COST_BASE = 2.0  # worst error term (−1) minus best (+1)
 TIME_SINCE_STOP_SCALE_S = SCALE["time_since_stop_scaled"]  # the observation saturates at 1 after this
@@ -135,6 +136,11 @@ def env_step(s, p, x_ref, v_ref, noise, ep, action: float, obs_out, rec, rec_k: 
         worst = TERMINAL_STEP_COST_BASE + ep[EP_W_ACTION] + 4.0 * ep[EP_W_RATE] + ep[EP_W_OVERSHOOT]
         reward -= worst * remaining
     reference_done = k == n_steps - 1
+    if ep[EP_TRACK_STOPS] != 0.0:
+        if v_ref[k_next] != 0.0:
+            ep[EP_END_STEP] = n_steps  # moving: no stop yet (time since stop reads 0)
+        elif k_next > 0 and v_ref[k_next - 1] != 0.0:
+            ep[EP_END_STEP] = k_next  # the reference just stopped: time since stop counts from here
     ep[EP_K] = k_next
     ep[EP_PREV_ACTION] = action
     ep[EP_ERROR] = error

@@ -1,0 +1,35 @@
+"""Every shipped model still scores what its evaluation.json recorded: a physics or env
+change that silently alters a shipped agent fails here (re-ship or re-train it then)."""
+
+import json
+
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+from agents.compare import zoo_models  # noqa: E402
+from agents.model_io import load_agent  # noqa: E402
+from presliding_env.benchmark import evaluate, make_suite  # noqa: E402
+
+SETTLE_SAMPLE = 12  # settle scenarios re-run per model (every 9th of the 108)
+
+
+@pytest.mark.parametrize("model_dir", zoo_models(), ids=lambda p: p.name)
+def test_shipped_model_matches_its_recorded_evaluation(model_dir):
+    recorded = json.loads((model_dir / "evaluation.json").read_text())
+    agent = load_agent(model_dir)
+    settle = make_suite("settle", 0)[:: len(make_suite("settle", 0)) // SETTLE_SAMPLE][:SETTLE_SAMPLE]
+    # the policy runs in one batch per suite; torch's batched matmuls may round differently
+    # for another batch size, so the sample re-runs whole batches where that matters (paper)
+    checks = {"settle": settle, "paper": make_suite("paper", 0)}
+    for suite, scenarios in checks.items():
+        ours = {r["scenario"]: r for r in evaluate(agent, scenarios, seeds=[0], name=agent.name)}
+        theirs = {r["scenario"]: r for r in recorded[suite]["records"] if r["controller"] == agent.name}
+        assert set(ours) <= set(theirs), f"{suite}: scenarios missing from evaluation.json"
+        for name, r in ours.items():
+            want = theirs[name]
+            if want["settling_time_s"] is None or r["settling_time_s"] is None:
+                assert want["settling_time_s"] == r["settling_time_s"], (suite, name)
+            else:
+                assert abs(r["settling_time_s"] - want["settling_time_s"]) <= 1e-3, (suite, name)  # 2 samples
+            assert abs(r["overshoot_mm"] - want["overshoot_mm"]) <= 2e-4, (suite, name)
