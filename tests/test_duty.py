@@ -5,7 +5,6 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-import presliding_env as pe
 from presliding_env.benchmark import evaluate, make_suite, summarize
 from presliding_env.moves import DutyCycleDistribution
 
