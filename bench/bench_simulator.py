@@ -5,6 +5,7 @@ Run: python bench/bench_simulator.py   (prints figures measured side by side in 
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 import time
@@ -12,7 +13,6 @@ import time
 import numpy as np
 
 import presliding_env as pe
-from presliding_env.loop import closed_loop_step
 from presliding_env.simulate import N_REC, prepare, run_episode, run_episode_batch
 
 
@@ -48,12 +48,14 @@ def main() -> None:
         run_episode_batch(states.copy(), params, x, z, z, recb)
         batch = max(batch, nb * m / (time.perf_counter() - t0))
 
-    s2, _ = prepare(ref, "p-pi-fffo")
-    k_py = 200
-    t0 = time.perf_counter()
-    for k in range(k_py):
-        closed_loop_step.py_func(s2, p, ref.x_ref_mm[k], 0.0, 0.0)
-    python = k_py / (time.perf_counter() - t0)
+    plain = (  # the same kernels as plain Python: numba switched off in a fresh process
+        "import time;import presliding_env as pe;from presliding_env.loop import closed_loop_step;"
+        "from presliding_env.simulate import prepare;ref=pe.paper_profile();s,p=prepare(ref,'p-pi-fffo');"
+        "t=time.perf_counter();[closed_loop_step(s,p,float(ref.x_ref_mm[k]),0.0,0.0) for k in range(200)];"
+        "print(200/(time.perf_counter()-t))"
+    )
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
+    python = float(subprocess.run([sys.executable, "-c", plain], capture_output=True, text=True, env=env).stdout)
 
     code = (
         "import time;t=time.perf_counter();import presliding_env as pe;"

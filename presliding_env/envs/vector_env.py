@@ -222,12 +222,14 @@ class PreslidingAxisVectorEnv(VectorEnv):
     def _info(self, mask: np.ndarray) -> dict[str, Any]:
         k = self._ep[:, EP_K].astype(np.int64)
         reference = self._x_ref[np.arange(self.num_envs), k]
-        info = step_info(
-            self._states.T, self._params[:, L.TS], self._ep.T, self._step_k, reference, self._distance, self._params
-        )
+        params = self._params.view()
+        params.flags.writeable = False  # constant over an episode: a read-only view, not a copy per step
+        info = step_info(self._states.T, params[:, L.TS], self._ep.T, self._step_k, reference, self._distance, params)
+        mask = mask.copy()  # one copy, shared by the keys' masks
         for key in list(info):
-            info[key] = np.array(info[key])  # own copies, not views of the stepped arrays
-            info["_" + key] = mask.copy()
+            if key != "plant_params":
+                info[key] = np.array(info[key])  # own copies, not views of the stepped arrays
+            info["_" + key] = mask
         return info
 
     # -- rendering --------------------------------------------------------------------------
