@@ -52,13 +52,14 @@ def _settle_moves(rng: np.random.Generator, n_distances: int) -> list[tuple[str,
 
 
 def make_suite(name: str, seed: int = 0, size: str = "full") -> list[Scenario]:
-    """Scenarios of suite ``name`` ("paper", "settle", "robust"); ``size="reduced"`` for tests.
+    """Scenarios of suite ``name`` ("paper", "settle", "robust", "duty"); ``size="reduced"`` for tests.
 
     ``settle``: 18 log-spaced distances 0.01–200 mm (6 reduced) × both directions × three
     approach histories (same direction, reversed, from rest) = 108 moves.
     ``robust``: the settle moves under plant/model mismatch — friction ×0.7/×1.3, inertia
     ×0.8/×1.2, backlash 0–40 µm, encoder noise, and GMS / LuGre plants.
-    ``paper``: the Fig. 8 style profile, both of its close-ups (250 mm, 75 mm) scored.
+    ``paper``: the Fig. 8 style profile, all five stops scored.
+    ``duty``: 24 seeded duty cycles (8 reduced), every stop scored, a third on a mismatched plant.
     """
     rng = np.random.default_rng(seed)
     n = 18 if size == "full" else 6
@@ -71,15 +72,8 @@ def make_suite(name: str, seed: int = 0, size: str = "full") -> list[Scenario]:
         base = _settle_moves(rng, max(4, n // 3))
         out = []
         for nm, ap, ref in base:
-            f_scale = float(rng.choice([0.7, 1.3]))
-            m_scale = float(rng.choice([0.8, 1.2]))
-            backlash = float(rng.uniform(0.0, 0.04))
-            model = str(rng.choice(["2sep", "2sep", "gms", "lugre"]))
-            fr = make_friction(model).scaled(force_scale=f_scale, stiffness_scale=f_scale)
-            ax = AxisParams(motor_inertia=1.5e-5 * m_scale, table_inertia=1.6e-5 * m_scale, backlash_mm=backlash)
-            se = SensorParams(noise_std_mm=float(rng.uniform(0.0, 3e-4)))
-            tag = f"{model}/F×{f_scale}/m×{m_scale}/b={backlash * 1e3:.0f}µm"
-            out.append(Scenario(f"robust/{nm.split('/', 1)[1]}/{tag}", ref, ax, fr, se, ("robust", model), ap))
+            ax, fr, se, tag = _mismatch(rng)
+            out.append(Scenario(f"robust/{nm.split('/', 1)[1]}/{tag}", ref, ax, fr, se, ("robust", fr.name), ap))
         return out
     if name == "duty":
         return _duty_suite(rng, 24 if size == "full" else 8)
