@@ -32,7 +32,7 @@ def require_ray() -> None:
         raise ImportError(f"sweep and tune need Ray Tune and Optuna: {SWEEP_EXTRA}") from None
 
 
-def _init_ray(address: str | None, cpus: int | None) -> None:
+def _init_ray(address: str | None) -> None:
     import ray
 
     if ray.is_initialized():
@@ -41,7 +41,7 @@ def _init_ray(address: str | None, cpus: int | None) -> None:
     if address:
         ray.init(address=address, log_to_driver=False)
     else:
-        ray.init(num_cpus=cpus or os.cpu_count(), include_dashboard=False, log_to_driver=False, configure_logging=False)
+        ray.init(num_cpus=os.cpu_count(), include_dashboard=False, log_to_driver=False, configure_logging=False)
 
 
 def _settling_ms(summary: dict[str, Any]) -> float:
@@ -110,7 +110,7 @@ def run_sweep(
 
     out = Path(out).resolve()
     out.mkdir(parents=True, exist_ok=True)
-    _init_ray(address, None)
+    _init_ray(address)
     pairs = [(a, s) for a in algos for s in seeds]
     space = {
         "pair": tune.grid_search([f"{a}:{s}" for a, s in pairs]),
@@ -180,7 +180,7 @@ def run_tune(
 
     out = Path(out).resolve()
     out.mkdir(parents=True, exist_ok=True)
-    _init_ray(address, None)
+    _init_ray(address)
     run, _ = load_config(algo, env_id, hyperparams)
     eval_every = run["eval_freq"]
     fixed = list(hyperparams or [])

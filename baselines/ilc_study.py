@@ -16,9 +16,9 @@ from typing import Any
 
 import numpy as np
 
-from presliding_env.benchmark import evaluate, make_suite, summarize
+from presliding_env.benchmark import evaluate, summarize
 from presliding_env.friction import make_friction
-from presliding_env.ilc import ILC, learn
+from presliding_env.ilc import ILC, learn, scored_settling_times
 from presliding_env.params import AxisParams, SensorParams
 from presliding_env.references import PAPER_TARGETS_MM, ProfileBuilder, Reference, paper_profile
 from presliding_env.simulate import simulate_batch
@@ -83,9 +83,7 @@ def _replay(
         v[:m] = u[:m]
         residuals.append(v)
     trs = simulate_batch(refs, ilc.base, axes, frictions, sensors, seed=seed, residuals_nm=residuals)
-    from presliding_env.ilc import _scored
-
-    return [_settling(_scored(r, tr)) for r, tr in zip(refs, trs, strict=True)]
+    return [_settling(scored_settling_times(r, tr)) for r, tr in zip(refs, trs, strict=True)]
 
 
 def limits(
@@ -226,5 +224,4 @@ __all__ = [
     "format_curve",
     "format_limits",
     "plot_curve",
-    "make_suite",
 ]

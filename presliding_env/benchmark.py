@@ -19,6 +19,7 @@ import numpy as np
 
 from .control import Controller, make_controller
 from .friction import FrictionParams, make_friction
+from .ilc import learn, make_ilc
 from .metrics import move_metrics
 from .moves import DutyCycleDistribution, MoveDistribution
 from .params import AxisParams, SensorParams
@@ -162,8 +163,6 @@ def evaluate(
     ``ilc_iterations``) or an object with ``predict()`` (runs through the environment).  The
     seed selects the scenario draw and the noise stream.
     """
-    from .ilc import learn, make_ilc
-
     records: list[dict[str, Any]] = []
     seeds = list(seeds)
     is_policy = hasattr(policy_or_controller, "predict") and not isinstance(policy_or_controller, (str, Controller))

@@ -177,7 +177,8 @@ class ILCHistory:
     feedforward_nm: np.ndarray = field(default_factory=lambda: np.zeros(0))  # u_N, used in the last run
 
 
-def _scored(ref: Reference, tr: Trajectory) -> list[float | None]:
+def scored_settling_times(ref: Reference, tr: Trajectory) -> list[float | None]:
+    """Settling time of every scored stop of ``tr`` (None: never settled)."""
     out = []
     for j in ref.measured:
         m = ref.moves[j]
@@ -222,7 +223,7 @@ def learn(
             e = trs[i].error_mm
             hist[i].error_rms_mm.append(float(np.sqrt(np.mean(e[scored[i]] ** 2))))
             hist[i].tail_rms_mm.append(float(np.sqrt(np.mean(e[tails[i]] ** 2))))
-            hist[i].settling_times_s.append(_scored(references[i], trs[i]))
+            hist[i].settling_times_s.append(scored_settling_times(references[i], trs[i]))
             if j < iterations:
                 u[i] = ilc.update(u[i], e, references[i])
     for i in range(n):

@@ -16,7 +16,7 @@ from ..friction import make_friction
 from ..moves import DutyCycleDistribution, MoveDistribution
 from ..params import AxisParams, SensorParams, build_params
 from ..references import Reference, paper_profile, settling_move
-from .episode import SUCCESS_HOLD_S, Episode, step_info  # noqa: F401  (SUCCESS_HOLD_S re-exported)
+from .episode import Episode, step_info
 from .kernels import EP_K, env_step, new_episode_array
 from .observation import OBS_LIMIT, OBS_NAMES, PRIVILEGED_NAMES, observation_table
 

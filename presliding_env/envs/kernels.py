@@ -22,7 +22,7 @@ from ..friction.dispatch import friction_presliding
 from ..loop import closed_loop_step
 from ..metrics import BAND_MM
 from ..simulate import record_controller, record_plant
-from .observation import N_OBS, N_PRIVILEGED, OBS_LIMIT, OBSERVATION, SCALE  # noqa: F401
+from .observation import OBS_LIMIT, OBSERVATION, SCALE
 
 _I = {e.name: i for i, e in enumerate(OBSERVATION)}
 I_ERROR, I_VEL, I_REF_VEL, I_REF_AHEAD = (

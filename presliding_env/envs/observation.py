@@ -50,8 +50,6 @@ OBSERVATION: tuple[ObsEntry, ...] = (
 
 OBS_NAMES = tuple(e.name for e in OBSERVATION if not e.privileged)
 PRIVILEGED_NAMES = tuple(e.name for e in OBSERVATION if e.privileged)
-N_OBS = len(OBS_NAMES)
-N_PRIVILEGED = len(PRIVILEGED_NAMES)
 SCALE = {e.name: e.scale for e in OBSERVATION}
 
 

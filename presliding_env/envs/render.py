@@ -112,11 +112,3 @@ class EpisodeRenderer:
         sub = region[:, c]
         sub[mask] = color
         region[:, c] = sub
-
-
-_SHARED = EpisodeRenderer()
-
-
-def render_episode(rows: np.ndarray, dt: float, n_steps: int | None = None, torque_limit: float = 1.9) -> np.ndarray:
-    """One 640×480 frame of ``rows`` (see :class:`EpisodeRenderer`)."""
-    return _SHARED.frame(rows, rows.shape[0] if n_steps is None else n_steps, dt, torque_limit)
