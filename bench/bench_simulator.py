@@ -22,14 +22,17 @@ def main() -> None:
     # warm up (compile) before timing
     pe.simulate(pe.settling_move(0.1, hold_s=0.01), "p-pi-fffo")
     s0, p = prepare(ref, "p-pi-fffo")
+    s1, p1 = prepare(ref, "p-pi-fffo", pe.AxisParams(contact_refine=1))  # impact refinement off
     rec = np.empty((n, N_REC))
-    runs = []
-    for _ in range(7):  # the paper profile is 14k steps (~15 ms): best and median of 7 runs
-        s = s0.copy()
-        t0 = time.perf_counter()
-        run_episode(s, p, ref.x_ref_mm, np.zeros(n), np.zeros(n), rec)
-        runs.append(n / (time.perf_counter() - t0))
+    runs, plain_runs = [], []
+    for _ in range(7):  # the paper profile is 14k steps: best and median of 7, both variants interleaved
+        for state, params, out in ((s0, p, runs), (s1, p1, plain_runs)):
+            s = state.copy()
+            t0 = time.perf_counter()
+            run_episode(s, params, ref.x_ref_mm, np.zeros(n), np.zeros(n), rec)
+            out.append(n / (time.perf_counter() - t0))
     single, single_median = max(runs), float(np.median(runs))
+    unrefined = max(plain_runs)
 
     nb = 1024
     m = 2000
@@ -70,6 +73,10 @@ def main() -> None:
     )
     print(f"default axis: two-mass, 2SEP, P-PI-FFFO, {pe.AxisParams().substeps} sub-steps per 500 µs period")
     print(f"numba single trajectory : {single:12,.0f} control steps/s  (best of 7; median {single_median:,.0f})")
+    print(
+        f"  without impact refinement (contact_refine=1): {unrefined:,.0f} control steps/s "
+        f"(refinement costs {100 * (1 - single / unrefined):.0f} %)"
+    )
     print(
         f"numba batch of {nb} (prange): {batch:10,.0f} control steps/s  "
         f"({batch / single_slice:.2f}x one trajectory over the same {m} steps, best of 3)"

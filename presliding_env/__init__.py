@@ -15,6 +15,7 @@ from .friction import (
     TwoSEPParams,
     make_friction,
 )
+from .friction_map import FrictionMap
 from .moves import DutyCycleDistribution, MoveDistribution
 from .params import AxisParams, SensorParams
 from .references import Reference, paper_profile, settling_move
@@ -32,6 +33,7 @@ __all__ = [
     "CoulombParams",
     "DutyCycleDistribution",
     "DahlParams",
+    "FrictionMap",
     "FrictionParams",
     "GMSParams",
     "LuGreParams",

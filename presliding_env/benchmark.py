@@ -12,13 +12,14 @@ friction and reference.
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
 from .control import Controller, make_controller
 from .friction import FrictionParams, make_friction
+from .friction_map import FrictionMap
 from .ilc import learn, make_ilc
 from .metrics import move_metrics
 from .moves import DutyCycleDistribution, MoveDistribution
@@ -26,7 +27,7 @@ from .params import AxisParams, SensorParams
 from .references import Reference, paper_profile
 from .simulate import Trajectory, simulate_batch
 
-SUITE_VERSION = "1"
+SUITE_VERSION = "2"  # 2: robust/duty plants vary friction along the stroke; 2SEP memory, refined impacts
 
 
 @dataclass(frozen=True)
@@ -81,12 +82,14 @@ def make_suite(name: str, seed: int = 0, size: str = "full") -> list[Scenario]:
     raise ValueError(f"suite={name!r} is unknown; choose one of {', '.join(map(repr, SUITES))}")
 
 
+MISMATCH_FRICTION_MAP = 0.2  # largest friction variation along the stroke of a mismatched plant
 DUTY_CYCLES = DutyCycleDistribution(max_moves=6, hold_s=0.3)  # the duty suite's cycles
 
 
 def _mismatch(rng: np.random.Generator) -> tuple[AxisParams, FrictionParams, SensorParams, str]:
     """A plant drawn like the robust suite's: friction ×0.7/×1.3, inertia ×0.8/×1.2, backlash
-    0–40 µm, encoder noise, and a GMS or LuGre plant in half of the draws."""
+    0–40 µm, encoder noise, a GMS or LuGre plant in half of the draws, and friction varying
+    along the stroke by up to ±20 % (:class:`FrictionMap`)."""
     f_scale = float(rng.choice([0.7, 1.3]))
     m_scale = float(rng.choice([0.8, 1.2]))
     backlash = float(rng.uniform(0.0, 0.04))
@@ -94,7 +97,8 @@ def _mismatch(rng: np.random.Generator) -> tuple[AxisParams, FrictionParams, Sen
     fr = make_friction(model).scaled(force_scale=f_scale, stiffness_scale=f_scale)
     ax = AxisParams(motor_inertia=1.5e-5 * m_scale, table_inertia=1.6e-5 * m_scale, backlash_mm=backlash)
     se = SensorParams(noise_std_mm=float(rng.uniform(0.0, 3e-4)))
-    return ax, fr, se, f"{model}/F×{f_scale}/m×{m_scale}/b={backlash * 1e3:.0f}µm"
+    ax = replace(ax, friction_map=FrictionMap.random(rng, MISMATCH_FRICTION_MAP))
+    return ax, fr, se, f"{model}/F×{f_scale}/m×{m_scale}/b={backlash * 1e3:.0f}µm/map"
 
 
 def _duty_suite(rng: np.random.Generator, n: int) -> list[Scenario]:

@@ -32,7 +32,7 @@ import numpy as np
 from . import layout as L
 from ._jit import kernel
 from ._validate import check_range
-from .friction.twosep import TwoSEPParams, lag_update, presliding_update
+from .friction.twosep import M_Z1, TwoSEPParams, lag_update, memory_update
 from .params import AxisParams
 from .sensors import lowpass
 from .slots import pack_block
@@ -45,19 +45,18 @@ def fffo_step(s, p, v_in: float) -> float:
     fc, fs, vs, delta, k, b = p[L.NOM_FC], p[L.NOM_FS], p[L.NOM_VS], p[L.NOM_DELTA], p[L.NOM_K], p[L.NOM_B]
     # nominal model driven by the measured motion (input to eq. 18)
     dx_meas = s[L.X_MEAS] - s[L.X_MEAS_PREV]
-    z1_old = s[L.FN_Z1]
-    z1, z1r, d = presliding_update(z1_old, s[L.FN_Z1R], s[L.FN_DIR], dx_meas, fc, k)
+    z1_old = s[L.FN_MEM + M_Z1]
+    z1 = memory_update(s, L.FN_MEM, dx_meas, fc, k)
     f_nom = lag_update(s[L.FN_F], z1 - z1_old, dx_meas, s[L.V_MEAS], fc, fs, vs, delta, b)
-    s[L.FN_Z1], s[L.FN_Z1R], s[L.FN_DIR], s[L.FN_F] = z1, z1r, d, f_nom
+    s[L.FN_F] = f_nom
     accel = (s[L.V_MEAS] - s[L.V_MEAS_PREV]) / ts
     f_raw = s[L.U_APPLIED] - p[L.NOM_M] * accel - p[L.NOM_C] * s[L.V_MEAS] - f_nom  # eq. 18
     f_res = lowpass(s[L.FO_RESID], f_raw, ts, p[L.NOM_F_TAU])
     s[L.FO_RESID] = f_res
     # observer driven by the P-loop output (eqs. 19–21)
     dx_in = v_in * ts
-    z1_old = s[L.FO_Z1]
-    z1, z1r, d = presliding_update(z1_old, s[L.FO_Z1R], s[L.FO_DIR], dx_in, fc, k)
-    s[L.FO_Z1], s[L.FO_Z1R], s[L.FO_DIR] = z1, z1r, d
+    z1_old = s[L.FO_MEM + M_Z1]
+    z1 = memory_update(s, L.FO_MEM, dx_in, fc, k)
     fhat = f_res + lag_update(s[L.FO_FHAT] - f_res, z1 - z1_old, dx_in, v_in, fc, fs, vs, delta, b)
     s[L.FO_FHAT] = fhat
     return fhat

@@ -46,20 +46,19 @@ U_BASE, INT_V, INT_X, V_CMD, SATURATED, X_REF_PREV = STATE.block(
     "SATURATED",  # 1.0 if the last command was clipped to the torque limit
     "X_REF_PREV",  # position reference of the previous period [mm]
 )
-# FFFO: observer copy driven by the P-loop output, and nominal model driven by the encoder
-FO_Z1, FO_Z1R, FO_DIR, FO_FHAT, FN_Z1, FN_Z1R, FN_DIR, FN_F, FO_RESID = STATE.block(
+# FFFO: observer copy driven by the P-loop output, and nominal model driven by the encoder;
+# each 2SEP copy keeps its presliding memory (friction.twosep: z1, direction, travel, stack)
+PRESLIDING_MEMORY_DEPTH = 8  # reversal points the 2SEP presliding memory holds
+PRESLIDING_MEMORY_SLOTS = 4 + 2 * PRESLIDING_MEMORY_DEPTH
+FO_MEM = STATE.run("fffo_observer_memory", "FO_MEM", PRESLIDING_MEMORY_SLOTS)
+FN_MEM = STATE.run("fffo_nominal_memory", "FN_MEM", PRESLIDING_MEMORY_SLOTS)
+FO_FHAT, FN_F, FO_RESID = STATE.block(
     "fffo",
-    "FO_Z1",
-    "FO_Z1R",
-    "FO_DIR",
     "FO_FHAT",  # observed friction fed forward [Nm]
-    "FN_Z1",
-    "FN_Z1R",
-    "FN_DIR",
     "FN_F",  # nominal friction at the measured velocity [Nm]
     "FO_RESID",  # friction residual f of seed eq. 18 [Nm]
 )
-X_M, V_M, X_T, V_T, TIME, END_STOP, FRICTION_NM, COUPLING_NM = STATE.block(
+X_M, V_M, X_T, V_T, TIME, END_STOP, FRICTION_NM, COUPLING_NM, REFINE = STATE.block(
     "plant",
     "X_M",  # motor/screw side position [mm] (table-equivalent; the encoder sits here)
     "V_M",  # motor side velocity [mm/s]
@@ -69,6 +68,7 @@ X_M, V_M, X_T, V_T, TIME, END_STOP, FRICTION_NM, COUPLING_NM = STATE.block(
     "END_STOP",  # 1.0 once the table has hit an end stop
     "FRICTION_NM",  # table friction force after the last sub-step [Nm]
     "COUPLING_NM",  # nut force between motor side and table [Nm]
+    "REFINE",  # sub-steps left to run refined after the last nut contact change
 )
 FRICTION_STATE_SLOTS = 40
 FT0 = STATE.run("table_friction", "FT0", FRICTION_STATE_SLOTS)  # the friction model's own slots
@@ -104,23 +104,50 @@ NOM_M, NOM_C, NOM_F_TAU, NOM_FC, NOM_FS, NOM_VS, NOM_DELTA, NOM_K, NOM_B = PARAM
     ("NOM_K", "nominal.k_nm_mm"),
     ("NOM_B", "nominal.b_nm_mm"),
 )
-(AXIS_KIND, M_MOTOR, M_TABLE, K_SCREW, C_SCREW, BACKLASH, VISC_T, VISC_M, X_MIN, X_MAX, SUBSTEPS, FB_FC, FB_SIGMA) = (
-    PARAMS.block(
-        "axis",
-        ("AXIS_KIND", "kind_code"),  # AXIS_RIGID or AXIS_TWO_MASS
-        ("M_MOTOR", "motor_inertia"),  # motor+screw inertia [Nm s^2/mm]
-        ("M_TABLE", "table_inertia"),  # table inertia [Nm s^2/mm]
-        ("K_SCREW", "screw_stiffness_nm_mm"),  # nut/screw axial stiffness [Nm/mm]
-        ("C_SCREW", "screw_damping"),  # nut/screw damping [Nm s/mm]
-        ("BACKLASH", "backlash_mm"),  # total dead zone [mm]
-        ("VISC_T", "table_viscous"),  # viscous friction on the table [Nm s/mm]
-        ("VISC_M", "motor_viscous"),  # viscous friction on the motor side [Nm s/mm]
-        ("X_MIN", "stroke_min_mm"),  # end stops [mm]
-        ("X_MAX", "stroke_max_mm"),
-        ("SUBSTEPS", "substeps"),  # plant sub-steps per control period
-        ("FB_FC", "bearing_friction_nm"),  # bearing Dahl friction level [Nm] (0 disables)
-        ("FB_SIGMA", "bearing_stiffness"),  # bearing Dahl stiffness [Nm/mm]
-    )
+(
+    AXIS_KIND,
+    M_MOTOR,
+    M_TABLE,
+    K_SCREW,
+    C_SCREW,
+    BACKLASH,
+    VISC_T,
+    VISC_M,
+    X_MIN,
+    X_MAX,
+    SUBSTEPS,
+    CONTACT_REFINE,
+    FB_FC,
+    FB_SIGMA,
+) = PARAMS.block(
+    "axis",
+    ("AXIS_KIND", "kind_code"),  # AXIS_RIGID or AXIS_TWO_MASS
+    ("M_MOTOR", "motor_inertia"),  # motor+screw inertia [Nm s^2/mm]
+    ("M_TABLE", "table_inertia"),  # table inertia [Nm s^2/mm]
+    ("K_SCREW", "screw_stiffness_nm_mm"),  # nut/screw axial stiffness [Nm/mm]
+    ("C_SCREW", "screw_damping"),  # nut/screw damping [Nm s/mm]
+    ("BACKLASH", "backlash_mm"),  # total dead zone [mm]
+    ("VISC_T", "table_viscous"),  # viscous friction on the table [Nm s/mm]
+    ("VISC_M", "motor_viscous"),  # viscous friction on the motor side [Nm s/mm]
+    ("X_MIN", "stroke_min_mm"),  # end stops [mm]
+    ("X_MAX", "stroke_max_mm"),
+    ("SUBSTEPS", "substeps"),  # plant sub-steps per control period
+    ("CONTACT_REFINE", "contact_refine"),  # sub-step split for 1 ms from a nut contact change
+    ("FB_FC", "bearing_friction_nm"),  # bearing Dahl friction level [Nm] (0 disables)
+    ("FB_SIGMA", "bearing_stiffness"),  # bearing Dahl stiffness [Nm/mm]
+)
+(FMAP_ON, FMAP_A0, FMAP_A1, FMAP_A2, FMAP_K0, FMAP_K1, FMAP_K2, FMAP_P0, FMAP_P1, FMAP_P2) = PARAMS.block(
+    "friction_map",  # table friction scale along the stroke (friction_map.FrictionMap)
+    ("FMAP_ON", "friction_map.enabled_code"),
+    ("FMAP_A0", "friction_map.a0"),  # amplitudes
+    ("FMAP_A1", "friction_map.a1"),
+    ("FMAP_A2", "friction_map.a2"),
+    ("FMAP_K0", "friction_map.k0"),  # wavenumbers 2π/λ [1/mm]
+    ("FMAP_K1", "friction_map.k1"),
+    ("FMAP_K2", "friction_map.k2"),
+    ("FMAP_P0", "friction_map.p0"),  # phases [rad]
+    ("FMAP_P1", "friction_map.p1"),
+    ("FMAP_P2", "friction_map.p2"),
 )
 ENC_RES, VEL_TAU, DELAY, NOISE_STD, FEEDBACK_TABLE = PARAMS.block(
     "sensor",

@@ -14,6 +14,7 @@ import numpy as np
 from . import layout as L
 from ._validate import check_choice, check_int, check_range
 from .friction import FrictionParams, make_friction
+from .friction_map import FrictionMap
 from .slots import pack_block
 
 AXIS_KINDS = ("two-mass", "rigid")
@@ -44,6 +45,9 @@ class AxisParams:
     max_speed_mm_s         mm/s       1480      velocity reference limit, (0, 1e5]
     control_period_s       s          5e-4      sampling time, [1e-5, 0.1]
     substeps               –          8         plant sub-steps per control period, [1, 10000]
+    contact_refine         –          4         two-mass: each sub-step split in this many for 1 ms
+                                                from a nut contact change (impacts), [1, 64]; 1 = off
+    friction_map           –          off       FrictionMap: table friction scale along the stroke
     =====================  =========  ========  ============================================
 
     The total viscous damping 3.75e-4 is 1.2·m·Ki/Kp: the seed identifies its plant as a
@@ -72,6 +76,8 @@ class AxisParams:
     max_speed_mm_s: float = 1480.0
     control_period_s: float = 5e-4
     substeps: int = 8
+    contact_refine: int = 4
+    friction_map: FrictionMap = FrictionMap()
 
     def __post_init__(self) -> None:
         o = "AxisParams"
@@ -104,6 +110,11 @@ class AxisParams:
         s(self, "max_speed_mm_s", check_range(o, "max_speed_mm_s", self.max_speed_mm_s, 0, 1e5, low_open=True))
         s(self, "control_period_s", check_range(o, "control_period_s", self.control_period_s, 1e-5, 0.1, unit="s"))
         s(self, "substeps", check_int(o, "substeps", self.substeps, 1, 10000))
+        s(self, "contact_refine", check_int(o, "contact_refine", self.contact_refine, 1, 64))
+        if isinstance(self.friction_map, dict):  # as written by asdict() (replayed episode parameters)
+            s(self, "friction_map", FrictionMap(**self.friction_map))
+        if not isinstance(self.friction_map, FrictionMap):
+            raise ValueError(f"{o}.friction_map must be a FrictionMap, got {type(self.friction_map).__name__}")
         if self.kind == "two-mass":
             self._check_nut_mode_resolved()
 
@@ -147,6 +158,7 @@ class AxisParams:
     def pack_into(self, p: np.ndarray) -> None:
         pack_block(L.PARAMS, "limits", self, p)
         pack_block(L.PARAMS, "axis", self, p)
+        pack_block(L.PARAMS, "friction_map", self, p)
 
 
 @dataclass(frozen=True)

@@ -20,17 +20,28 @@ mode), A-stable for stiff presliding, stiff contact and regularized Coulomb fric
 step whose own path δ(τ) = δ + τ·(v̄m − v̄t) crosses a gap edge is split there and the
 remainder is solved with the new contact state.
 
+Nut impacts: a sub-step that would cross a gap edge, and every sub-step for 1 ms after a
+contact change, is run as ``contact_refine`` shorter steps.  The bounces that follow an
+impact ring the 809 Hz nut mode in short contacts; resolving them at h/4 takes the error on
+3–120 mm closed-loop moves from 0.8–1.1 µm to ≤ 0.22 µm (``docs/physics.md``) while cruise
+and holds keep the coarse step.
+
 End stops: the table is stopped inelastically at ``stroke_min_mm``/``stroke_max_mm`` (position
 clamped, velocity into the stop zeroed) and ``state[END_STOP]`` is set.
 """
 
 from __future__ import annotations
 
+import math
+
 from . import layout as L
 from ._jit import kernel
 from .friction.dahl import dahl_slope, dahl_update
 from .friction.dispatch import friction_advance, friction_tangent
 from .friction.stribeck import sign
+from .friction_map import friction_scale
+
+REFINE_WINDOW_S = 20e-3  # refine while the nut rings after a contact change (5 decay times 1/(ζω)) [s]
 
 
 @kernel
@@ -72,13 +83,15 @@ def _rigid_substep(s, p, u: float, h: float) -> None:
     v = s[L.V_M]
     v_pred = v + 0.5 * h / m * (u - s[L.FRICTION_NM] - s[L.FB0] - c * v)
     a_t, b_t = friction_tangent(s, p, v_pred, 0.5 * h)
+    sigma = friction_scale(p, s[L.X_T])
+    a_t, b_t = sigma * a_t, sigma * b_t
     a_b, b_b = _bearing_tangent(s, p, v_pred, 0.5 * h)
     two_m = 2.0 * m / h
     v_mid = (two_m * v + u - a_t - a_b) / (two_m + b_t + b_b + c)
     dx = h * v_mid
     s[L.X_M] += dx
     s[L.V_M] = 2.0 * v_mid - v
-    s[L.FRICTION_NM] = friction_advance(s, p, dx, h)
+    s[L.FRICTION_NM] = friction_advance(s, p, dx, h) * friction_scale(p, s[L.X_M])
     _bearing_advance(s, p, dx)
     s[L.X_T] = s[L.X_M]
     s[L.V_T] = s[L.V_M]
@@ -128,6 +141,8 @@ def _two_mass_midpoint(s, p, u: float, h: float, side: float):
     vt_pred = vt + (f_nut0 - s[L.FRICTION_NM] - ct * vt) / two_mt
     vm_pred = vm + (u - f_nut0 - s[L.FB0] - cm * vm) / two_mm
     a_t, b_t = friction_tangent(s, p, vt_pred, 0.5 * h)
+    sigma = friction_scale(p, s[L.X_T])
+    a_t, b_t = sigma * a_t, sigma * b_t
     a_b, b_b = _bearing_tangent(s, p, vm_pred, 0.5 * h)
     a11 = two_mm + b_b + cm + g
     a22 = two_mt + b_t + ct + g
@@ -146,14 +161,17 @@ def _two_mass_apply(s, p, vm_mid: float, vt_mid: float, h: float) -> None:
     s[L.X_T] += dxt
     s[L.V_M] = 2.0 * vm_mid - s[L.V_M]
     s[L.V_T] = 2.0 * vt_mid - s[L.V_T]
-    s[L.FRICTION_NM] = friction_advance(s, p, dxt, h)
+    s[L.FRICTION_NM] = friction_advance(s, p, dxt, h) * friction_scale(p, s[L.X_T])
     _bearing_advance(s, p, dxm)
     _end_stops(s, p)
 
 
 @kernel
-def _two_mass_substep(s, p, u: float, h: float) -> None:
-    """One sub-step; split where the step's own δ path crosses a gap edge (≤ 4 splits)."""
+def _two_mass_substep(s, p, u: float, h: float, coarse: bool) -> bool:
+    """One sub-step; split where the step's own δ path crosses a gap edge (≤ 4 splits).
+
+    A ``coarse`` step that would cross an edge is not taken: returns False, state unchanged.
+    """
     half = 0.5 * p[L.BACKLASH]
     left = h
     side = _contact_side(s[L.X_M] - s[L.X_T], half)
@@ -164,6 +182,8 @@ def _two_mass_substep(s, p, u: float, h: float) -> None:
         side1 = _contact_side(delta1, half)
         if side1 == side:
             break
+        if coarse:
+            return False
         edge = side * half if side != 0.0 else side1 * half  # leaving contact / closing the gap
         theta = (edge - delta0) / (delta1 - delta0)
         if theta >= 1.0 - 1e-9:
@@ -174,8 +194,10 @@ def _two_mass_substep(s, p, u: float, h: float) -> None:
             _two_mass_apply(s, p, vm_a, vt_a, tau)
             left -= tau
         side = 0.0 if side != 0.0 else side1
+        s[L.REFINE] = math.ceil(REFINE_WINDOW_S * p[L.SUBSTEPS] / p[L.TS])  # coarse sub-steps in the window
         vm_mid, vt_mid = _two_mass_midpoint(s, p, u, left, side)
     _two_mass_apply(s, p, vm_mid, vt_mid, left)
+    return True
 
 
 @kernel
@@ -187,8 +209,13 @@ def plant_advance(s, p, u: float) -> None:
         for _ in range(n):
             _rigid_substep(s, p, u, h)
     else:
+        m = int(p[L.CONTACT_REFINE])
+        coarse = m > 1
         for _ in range(n):
-            _two_mass_substep(s, p, u, h)
+            if s[L.REFINE] > 0.0 or not _two_mass_substep(s, p, u, h, coarse):
+                s[L.REFINE] = max(s[L.REFINE] - 1.0, 0.0)
+                for _ in range(m):
+                    _two_mass_substep(s, p, u, h / m, False)
         half = 0.5 * p[L.BACKLASH]
         s[L.COUPLING_NM] = nut_force(s[L.X_M] - s[L.X_T], s[L.V_M] - s[L.V_T], p[L.K_SCREW], p[L.C_SCREW], half)
     s[L.TIME] += p[L.TS]

@@ -21,6 +21,7 @@ from .control import controller_step
 from .friction import coulomb, dahl, gms, lugre, twosep
 from .friction.dahl import DahlParams
 from .friction.gms import MAX_ELEMENTS
+from .friction_map import friction_scale
 from .params import pack_friction_into
 from .sensors import sensor_read
 
@@ -47,10 +48,10 @@ class _Friction:
         self.p = p
         self.model = int(p[L.FP0])
         self.d = 0.0  # direction of the current segment
-        self.z1r = 0.0
+        self.memory = np.zeros(L.PRESLIDING_MEMORY_SLOTS)  # 2SEP: reversal points (twosep.M_*)
         self.mode = np.zeros(MAX_ELEMENTS)
         self.n_gms = int(p[gms.P_N]) if self.model == gms.MODEL_ID else 0
-        n_states = {twosep.MODEL_ID: 2, lugre.MODEL_ID: 1, dahl.MODEL_ID: 1, gms.MODEL_ID: self.n_gms}
+        n_states = {twosep.MODEL_ID: 3, lugre.MODEL_ID: 1, dahl.MODEL_ID: 1, gms.MODEL_ID: self.n_gms}
         self.z = np.zeros(n_states.get(self.model, 0))
 
     def force(self, z: np.ndarray, v: float) -> float:
@@ -76,14 +77,15 @@ class _Friction:
         if m == twosep.MODEL_ID:
             fc, k, b = p[twosep.P_FC], p[twosep.P_K], p[twosep.P_B]
             dv = math.copysign(1.0, v) if v != 0 else d
-            # the memory z1r belongs to the segment direction; a (numerical) excursion the
-            # other way sees the virgin-like stable form
-            z1r = self.z1r if dv == d else float(z[0])
-            span = max(fc - dv * z1r, 1e-12 * fc)
-            dz1 = k * v * (fc - dv * z[0]) / span
+            # the branch belongs to the segment direction; a (numerical) excursion the other
+            # way starts a new branch (slope K)
+            mem = self.memory
+            mem[twosep.M_Z1] = z[0]
+            slope = twosep.memory_slope(mem, 0, dv, fc, k) if dv == d else k
+            dz1 = slope * v
             sa = _stribeck_of(p, twosep, v)
             s = math.copysign(sa, v) if v != 0 else 0.0
-            return np.array([dz1, dz1 + b * abs(v) / sa * (s - z[1])])
+            return np.array([dz1, dz1 + b * abs(v) / sa * (s - z[1]), v])
         if m == dahl.MODEL_ID:
             return np.array([p[dahl.P_SIGMA] * (v - abs(v) * z[0] / p[dahl.P_FC])])
         if m == lugre.MODEL_ID:
@@ -103,6 +105,9 @@ class _Friction:
 
     def switch_functions(self, z: np.ndarray, v: float) -> list[float]:
         """Zero crossings that end a smooth segment (besides velocity reversal)."""
+        if self.model == twosep.MODEL_ID:  # the branch reaches its closure point
+            x_close, _ = twosep.memory_target(self.memory, 0)
+            return [self.d * (z[2] - x_close) if math.isfinite(x_close) and self.d != 0 else -1.0]
         if self.model != gms.MODEL_ID:
             return []
         sa = _stribeck_of(self.p, gms, v)
@@ -110,9 +115,16 @@ class _Friction:
 
     def on_segment_start(self, z: np.ndarray, v_sign: float, v: float = 0.0) -> None:
         """Update memory at a segment boundary for motion continuing in direction v_sign."""
+        if self.model == twosep.MODEL_ID:
+            mem = self.memory
+            mem[twosep.M_X], mem[twosep.M_Z1] = z[2], z[0]
+            x_close, z_close = twosep.memory_target(mem, 0)
+            if self.d != 0 and math.isfinite(x_close) and self.d * (z[2] - x_close) >= -1e-15:
+                twosep.memory_close(mem, 0)  # loop closed: continue on the outer branch
+                z[0] = z_close
+            if v_sign != 0:
+                twosep.memory_reverse(mem, 0, v_sign)
         if v_sign != 0 and v_sign != self.d:
-            if self.model == twosep.MODEL_ID:
-                self.z1r = float(z[0]) if self.d != 0 else 0.0
             if self.model == gms.MODEL_ID:
                 self.mode[:] = np.where(self.mode == v_sign, self.mode, 0.0)
             self.d = v_sign
@@ -173,14 +185,14 @@ def reference_simulate(
         fb = yy[4 + nz] if use_bearing else 0.0
         dy = np.zeros_like(yy)
         if rigid:
-            f_t = table.force(z, vm)
+            f_t = table.force(z, vm) * friction_scale(p, yy[0])
             dy[0] = vm
             dy[1] = (u - f_t - fb - (cm + ct) * vm) / (mm + mt)
             dy[2] = vm
             dy[3] = dy[1]
             v_tab = vm
         else:
-            f_t = table.force(z, vt)
+            f_t = table.force(z, vt) * friction_scale(p, yy[2])
             f_n = nut(yy[0] - yy[2], vm - vt)
             dy[0] = vm
             dy[1] = (u - f_n - fb - cm * vm) / mm

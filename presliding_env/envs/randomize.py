@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from ..friction import FrictionParams, make_friction
+from ..friction_map import FrictionMap
 from ..params import AxisParams, SensorParams
 
 PRESETS: dict[str, dict[str, Any]] = {
@@ -32,7 +33,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "models": ["2sep", "gms", "lugre"],
     },
 }
-KEYS = ("friction_scale", "inertia_scale", "backlash_mm", "noise_std_mm", "models")
+KEYS = ("friction_scale", "inertia_scale", "backlash_mm", "noise_std_mm", "friction_map", "models")
 
 
 class Randomizer:
@@ -85,6 +86,8 @@ class Randomizer:
                         replace(base, backlash_mm=value)
                     elif k == "noise_std_mm":
                         SensorParams(noise_std_mm=value)
+                    elif k == "friction_map":
+                        FrictionMap.random(np.random.default_rng(0), value)
                 except ValueError as exc:
                     raise ValueError(f"randomize[{k!r}] end {value:g} gives an invalid plant: {exc}") from None
 
@@ -111,6 +114,8 @@ class Randomizer:
                 backlash_mm=u("backlash_mm", axis.backlash_mm),
             )
             sensors = replace(sensors, noise_std_mm=u("noise_std_mm", sensors.noise_std_mm))
+            if "friction_map" in sp:  # friction varying along the stroke, up to the drawn amplitude
+                axis = replace(axis, friction_map=FrictionMap.random(rng, u("friction_map", 0.0)))
         info = {"axis": axis.to_dict(), "friction": friction.to_dict(), "sensors": sensors.to_dict()}
         return axis, friction, sensors, info
 

@@ -115,28 +115,30 @@ def _sigma1(p, v: float) -> float:
 
 @kernel
 def tangent(s, p, v_pred: float, h: float):
-    """F(v) ≈ a + b·v over a step of length h, linearized about v_pred.
+    """Mean force over a sub-step of length 2h, F ≈ a + b·v̄, linearized about v_pred.
 
-    The force of the step, σ0·z⁺ + σ1·(z⁺ − z)/h + σ2·v with z⁺ the exact bristle update, is
-    evaluated at v_pred; its slope (g held fixed) is floored at 0 for a stable solve, but
-    the value at v_pred is kept, so the σ1 term is right also while z relaxes from above
-    z_ss (the table accelerating out of the Stribeck region).
+    The step's mean force is σ0·(z + z⁺)/2 + σ1·(z⁺ − z)/(2h) + σ2·v with z⁺ the exact
+    bristle update over the whole step (second order: the trapezoid on σ0·z, the exact mean
+    of ż).  Its slope (g held fixed) is floored at 0 for a stable solve, but the value at
+    v_pred is kept, so the σ1 term is right also while z relaxes from above z_ss (the table
+    accelerating out of the Stribeck region).
     """
     sigma0 = p[P_SIGMA0]
     sigma1 = _sigma1(p, v_pred)
     z = s[S_Z]
+    step = 2.0 * h
     g = stribeck_abs(v_pred, p[P_FC], p[P_FS], p[P_VS], p[P_DELTA])
     d = sign(v_pred)
     if d == 0.0:
-        slope_z = h  # ∂z⁺/∂v at rest
+        slope_z = step  # ∂z⁺/∂v at rest
         z_new = z
     else:
         z_ss = d * g / sigma0
-        decay = math.exp(-sigma0 * abs(v_pred) * h / g)
+        decay = math.exp(-sigma0 * abs(v_pred) * step / g)
         z_new = z_ss + (z - z_ss) * decay
-        slope_z = (z_ss - z) * decay * sigma0 * h * d / g
-    k_damp = sigma0 + sigma1 / h
-    f_pred = sigma0 * z_new + sigma1 * (z_new - z) / h + p[P_SIGMA2] * v_pred
+        slope_z = (z_ss - z) * decay * sigma0 * step * d / g
+    k_damp = 0.5 * sigma0 + sigma1 / step
+    f_pred = 0.5 * sigma0 * (z + z_new) + sigma1 * (z_new - z) / step + p[P_SIGMA2] * v_pred
     b = k_damp * slope_z + p[P_SIGMA2]
     if b < 0.0:
         b = 0.0

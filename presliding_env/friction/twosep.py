@@ -2,9 +2,18 @@
 
 Implemented equations ([rec] = reconstructed, see ``docs/physics.md``):
 
-* presliding state, Masing-type with reversal memory z1r [rec]::
+* presliding state z1 of the travel x, Masing-type with return-point memory [rec].  The
+  virgin curve from the relaxed state is φ(x) = sgn(x)·Fc·(1 − exp(−K·|x|/Fc)); after a
+  reversal at (x_r, z_r) the branch is Masing's doubled virgin curve::
 
-      ż1 = K·ẋ·(Fc − d·z1)/(Fc − d·z1r),  d = sgn(ẋ)
+      z1 = z_r + d·2Fc·(1 − exp(−K·|x − x_r|/(2Fc))),   d = sgn(ẋ)
+
+  so ż1 = K·ẋ right after every reversal.  The reversal points form a stack: a branch that
+  reaches the reversal point before its own start closes that inner loop, both points are
+  wiped out, and z1 continues on the branch it left (Madelung's rules).  A branch off the
+  virgin curve closes at the mirror point (−x_r, −z_r) and continues on the virgin curve.
+  After a reversal from saturation this is the branch of the earlier release
+  (ż1 = K·ẋ·(Fc − d·z1)/(Fc − d·z1r) with z1r = −d·Fc).
 
 * total force, Dahl-type lag over travelled distance toward the Stribeck curve S (seed eq. 19
   with f = 0)::
@@ -14,8 +23,11 @@ Implemented equations ([rec] = reconstructed, see ``docs/physics.md``):
 Both are integrated exactly for the displacement Δx of a step (velocity frozen), so the
 update is stable for any step size::
 
-      z1⁺ = d·Fc + (z1 − d·Fc)·exp(−K·|Δx|/(Fc − d·z1r))
-      F⁺  = S + (F + Δz1 − S)·exp(−B·|Δx|/|S|)
+      F⁺  = S + (F − S)·e^(−r) + Δz1·(1 − e^(−r))/r,   r = B·|Δx|/|S|
+
+The memory holds :data:`~presliding_env.layout.PRESLIDING_MEMORY_DEPTH` reversal points; a
+deeper nesting forgets the innermost loop held (its two points), so the branch from the new
+point closes on the loop around it, with a force step no larger than the forgotten loop.
 """
 
 from __future__ import annotations
@@ -26,7 +38,7 @@ from typing import ClassVar
 
 from .._jit import kernel
 from .._validate import check_range
-from ..layout import FT0
+from ..layout import FT0, PRESLIDING_MEMORY_DEPTH, PRESLIDING_MEMORY_SLOTS
 from .base import ST_FORCE, ST_VEL, StribeckParams, param_slots, state_slots, stribeck_slots
 from .stribeck import sign, stribeck_abs
 
@@ -49,7 +61,7 @@ class TwoSEPParams(StribeckParams):
 
     name: ClassVar[str] = "2sep"
     model_id: ClassVar[int] = 4
-    state_fields: ClassVar[tuple[tuple[str, int], ...]] = (("z1", 1), ("z1r", 1), ("direction", 1))
+    state_fields: ClassVar[tuple[tuple[str, int], ...]] = (("memory", PRESLIDING_MEMORY_SLOTS),)
     k_nm_mm: float = 20.0
     b_nm_mm: float = 1.0
 
@@ -68,51 +80,147 @@ MODEL_ID = TwoSEPParams.model_id
 _P = param_slots(TwoSEPParams)
 P_FC, P_FS, P_VS, P_DELTA = stribeck_slots(TwoSEPParams)
 P_K, P_B = _P["k_nm_mm"], _P["b_nm_mm"]
-_S = state_slots(TwoSEPParams)
-S_Z1, S_Z1R, S_DIR = _S["z1"], _S["z1r"], _S["direction"]
+S_MEM = state_slots(TwoSEPParams)["memory"]
+
+# presliding memory, relative to its first slot (the table's in the friction state, and the
+# FFFO's two copies in the controller state)
+M_Z1, M_DIR, M_X, M_N, M_STACK = 0, 1, 2, 3, 4  # z1 [Nm], branch direction, travel [mm], points
+S_Z1 = S_MEM + M_Z1
 
 
 @kernel
-def presliding_update(z1: float, z1r: float, direction: float, dx: float, fc: float, k: float):
-    """Exact Masing-type presliding update for a displacement dx. Returns (z1, z1r, dir)."""
+def _branch(x: float, xr: float, zr: float, d: float, fc: float, k: float) -> float:
+    """Masing branch from the reversal point (xr, zr) in direction d, at travel x."""
+    span = 2.0 * fc
+    return zr + d * span * (1.0 - math.exp(-k * abs(x - xr) / span))
+
+
+@kernel
+def _virgin(x: float, fc: float, k: float) -> float:
+    return math.copysign(fc * (1.0 - math.exp(-k * abs(x) / fc)), x)
+
+
+@kernel
+def _target(m, o: int, n: int):
+    """Closure point of the current branch: the reversal point below the top, or the mirror
+    of the first point for a branch off the virgin curve."""
+    if n >= 2:
+        j = o + M_STACK + 2 * (n - 2)
+        return m[j], m[j + 1]
+    return -m[o + M_STACK], -m[o + M_STACK + 1]
+
+
+@kernel
+def memory_reverse(m, o: int, d: float) -> None:
+    """Motion continues in direction d: at a reversal push the point the new branch starts at."""
+    if m[o + M_DIR] == d:
+        return
+    if m[o + M_DIR] != 0.0:
+        n = int(m[o + M_N])
+        if n == PRESLIDING_MEMORY_DEPTH:  # full: forget the innermost loop (the top two points)
+            n -= 2
+        j = o + M_STACK + 2 * n
+        m[j], m[j + 1] = m[o + M_X], m[o + M_Z1]
+        m[o + M_N] = n + 1.0
+    m[o + M_DIR] = d
+
+
+@kernel
+def memory_target(m, o: int):
+    """(travel, z1) where the current branch closes its loop; (nan, nan) on the virgin curve."""
+    n = int(m[o + M_N])
+    if n == 0:
+        return math.nan, math.nan
+    return _target(m, o, n)
+
+
+@kernel
+def memory_close(m, o: int) -> None:
+    """The current branch reached its closure point: wipe the loop out (Madelung)."""
+    n = int(m[o + M_N])
+    xt, zt = _target(m, o, n)
+    m[o + M_X], m[o + M_Z1] = xt, zt
+    m[o + M_N] = n - 2.0 if n >= 2 else 0.0
+
+
+@kernel
+def memory_update(m, o: int, dx: float, fc: float, k: float) -> float:
+    """Advance the presliding memory at m[o:] by the displacement dx; returns the new z1."""
     if dx == 0.0:
-        return z1, z1r, direction
+        return m[o + M_Z1]
     d = 1.0 if dx > 0.0 else -1.0
-    if d != direction:  # motion reversal: remember where the branch starts
-        z1r = z1 if direction != 0.0 else 0.0
-        direction = d
-    span = fc - d * z1r
-    if span < 1e-12 * fc:
-        span = 1e-12 * fc
-    z1 = d * fc + (z1 - d * fc) * math.exp(-k * abs(dx) / span)
-    return z1, z1r, direction
+    memory_reverse(m, o, d)
+    n = int(m[o + M_N])
+    x = m[o + M_X]
+    left = abs(dx)
+    z = m[o + M_Z1]
+    while True:
+        if n == 0:  # on the virgin curve, moving away from the origin
+            x += d * left
+            z = _virgin(x, fc, k)
+            break
+        xt, zt = _target(m, o, n)
+        reach = d * (xt - x)
+        if left < reach:
+            x += d * left
+            j = o + M_STACK + 2 * (n - 1)
+            z = _branch(x, m[j], m[j + 1], d, fc, k)
+            break
+        # the branch closes its loop: wipe both points out and continue on the outer branch
+        if reach > 0.0:
+            left -= reach
+        x, z = xt, zt
+        n = n - 2 if n >= 2 else 0
+    m[o + M_X], m[o + M_Z1], m[o + M_N] = x, z, float(n)
+    return z
 
 
 @kernel
-def presliding_slope(z1: float, z1r: float, direction: float, d: float, fc: float, k: float) -> float:
-    """∂z1/∂x for motion in direction d from the current state (K right after a reversal)."""
-    if d == 0.0 or d != direction:
+def memory_slope(m, o: int, d: float, fc: float, k: float) -> float:
+    """∂z1/∂x for motion in direction d from the current memory (K right after a reversal)."""
+    if d == 0.0 or d != m[o + M_DIR]:
         return k
-    span = fc - d * z1r
-    if span < 1e-12 * fc:
-        return 0.0
-    return k * (fc - d * z1) / span
+    z = m[o + M_Z1]
+    n = int(m[o + M_N])
+    if n == 0:
+        return k * max(fc - d * z, 0.0) / fc
+    j = o + M_STACK + 2 * (n - 1)
+    span = 2.0 * fc
+    return k * max(span - d * (z - m[j + 1]), 0.0) / span
 
 
 @kernel
 def lag_update(f: float, dz1: float, dx: float, v: float, fc, fs, vs, delta, b) -> float:
-    """Exact update of the 2SEP force lag toward S(v) over the distance |dx|."""
+    """Exact update of dF/dx = dz1/dx + (B/|S|)·(S − F)·sgn(dx) over the distance |dx|,
+    with z1 changing by dz1 at a constant rate along the step (second order; adding dz1
+    before the relaxation would be a first-order splitting)."""
     s_abs = stribeck_abs(v, fc, fs, vs, delta)
     s = s_abs if v > 0.0 else (-s_abs if v < 0.0 else 0.0)
-    return s + (f + dz1 - s) * math.exp(-b * abs(dx) / s_abs)
+    r = b * abs(dx) / s_abs
+    decay = math.exp(-r)
+    gain = (1.0 - decay) / r if r > 1e-8 else 1.0 - 0.5 * r
+    return s + (f - s) * decay + dz1 * gain
 
 
 @kernel
 def tangent(s, p, v_pred: float, h: float):
-    """Linearization F(v⁺) ≈ a + b·v⁺ for a sub-step of length h."""
-    d = sign(v_pred)
-    slope = presliding_slope(s[S_Z1], s[S_Z1R], s[S_DIR], d, p[P_FC], p[P_K])
-    return s[FT0 + ST_FORCE], h * slope
+    """Mean force over a sub-step of length 2h as F ≈ a + b·v̄.
+
+    Mean = F + ΔF/2 (trapezoid; second order) with the change of the exact update
+    ΔF = Δz1·(1 − e^(−r))/r + (S − F)·(1 − e^(−r)): the presliding part is linear in v̄ from
+    the current stiffness (Δz1 = 2h·v̄·∂z1/∂x, so the solve stays A-stable for any K and
+    mass), the bounded lag part is taken at the predicted velocity v_pred.
+    """
+    fc, k = p[P_FC], p[P_K]
+    step = 2.0 * h
+    f = s[FT0 + ST_FORCE]
+    s_abs = stribeck_abs(v_pred, fc, p[P_FS], p[P_VS], p[P_DELTA])
+    target = s_abs if v_pred > 0.0 else (-s_abs if v_pred < 0.0 else 0.0)
+    r = p[P_B] * abs(step * v_pred) / s_abs
+    decay = math.exp(-r)
+    gain = (1.0 - decay) / r if r > 1e-8 else 1.0 - 0.5 * r
+    b = 0.5 * step * memory_slope(s, S_MEM, sign(v_pred), fc, k) * gain
+    return f + 0.5 * (target - f) * (1.0 - decay), b
 
 
 @kernel
@@ -121,8 +229,7 @@ def advance(s, p, dx: float, h: float) -> float:
     fc, fs, vs, delta, k, b = p[P_FC], p[P_FS], p[P_VS], p[P_DELTA], p[P_K], p[P_B]
     v = dx / h
     z1_old = s[S_Z1]
-    z1, z1r, direction = presliding_update(z1_old, s[S_Z1R], s[S_DIR], dx, fc, k)
+    z1 = memory_update(s, S_MEM, dx, fc, k)
     f = lag_update(s[FT0 + ST_FORCE], z1 - z1_old, dx, v, fc, fs, vs, delta, b)
-    s[S_Z1], s[S_Z1R], s[S_DIR] = z1, z1r, direction
     s[FT0 + ST_FORCE], s[FT0 + ST_VEL] = f, v
     return f

@@ -1,0 +1,256 @@
+"""Fidelity: accuracy on long moves and backlash rattle, second-order friction updates, 2SEP
+return-point memory (Masing/Madelung) and friction varying along the stroke."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import presliding_env as pe
+from presliding_env import layout as L
+from presliding_env.friction import hysteresis, twosep
+from presliding_env.references import ProfileBuilder
+from presliding_env.simulate import prepare
+
+UNQUANTIZED = pe.SensorParams(quantize=False)  # a count flip would dominate a sub-µm check
+
+
+def rattle_profile() -> pe.Reference:
+    """Six slow 25 µm back-and-forth moves: the motor crosses the 20 µm gap every time."""
+    b = ProfileBuilder(200.0).hold(0.005)
+    for _ in range(6):
+        b.move_to(200.025, 25.0).hold(0.01).move_to(200.0, 25.0).hold(0.01)
+    return b.hold(0.1).build()
+
+
+VALIDATION = {
+    "3mm": lambda: pe.settling_move(3.0, hold_s=0.3),
+    "-33mm": lambda: pe.settling_move(-33.0, hold_s=0.3),
+    "120mm": lambda: pe.settling_move(120.0, hold_s=0.3),
+    "rattle": rattle_profile,
+}
+# measured at the default 8 sub-steps: ≤ 0.04 µm for every friction model, 0.29 µm for the
+# frictionless table, which grazes the gap edges (0.8–1.1 µm before the impact refinement)
+BOUND_UM = {"none": 0.4}
+
+
+@pytest.mark.parametrize("case", list(VALIDATION))
+@pytest.mark.parametrize("model", pe.FRICTION_MODELS)
+def test_default_integrator_matches_a_512_substep_solution(model, case):
+    ref = VALIDATION[case]()
+    fine = pe.simulate(ref, "p-pi", axis=pe.AxisParams(substeps=512), friction=model, sensors=UNQUANTIZED)
+    coarse = pe.simulate(ref, "p-pi", friction=model, sensors=UNQUANTIZED)
+    err = max(np.abs(coarse.x_motor_mm - fine.x_motor_mm).max(), np.abs(coarse.x_table_mm - fine.x_table_mm).max())
+    assert err * 1e3 < BOUND_UM.get(model, 0.1)
+
+
+def test_the_512_substep_solution_is_converged():
+    """The fine solution used as the truth above: 256 and 512 sub-steps agree to 0.01 µm."""
+    ref = VALIDATION["-33mm"]()
+    a, b = (
+        pe.simulate(ref, "p-pi", axis=pe.AxisParams(substeps=n), sensors=UNQUANTIZED).x_table_mm for n in (256, 512)
+    )
+    assert np.abs(a - b).max() < 1e-5
+
+
+def test_impact_refinement_is_what_closes_the_gap():
+    """Without it (contact_refine=1) the 3 mm move is about 0.8 µm off again (0.03 µm with it)."""
+    ref = VALIDATION["3mm"]()
+    fine = pe.simulate(ref, "p-pi", axis=pe.AxisParams(substeps=512), sensors=UNQUANTIZED).x_motor_mm
+    plain = pe.simulate(ref, "p-pi", axis=pe.AxisParams(contact_refine=1), sensors=UNQUANTIZED).x_motor_mm
+    refined = pe.simulate(ref, "p-pi", sensors=UNQUANTIZED).x_motor_mm
+    assert np.abs(plain - fine).max() > 0.6e-3 > 10 * np.abs(refined - fine).max()
+
+
+@pytest.mark.parametrize("model", ["lugre", "2sep", "dahl"])
+def test_friction_updates_converge_at_second_order(model):
+    """Rigid axis, reversals, vs 1024 sub-steps: halving h divides the error by about 4
+    (LuGre and 2SEP were first order: 0.141 / 0.110 µm at 8 sub-steps, now 0.002 / 0.013)."""
+    b = ProfileBuilder(100.0).hold(0.005).move_to(100.5).hold(0.05).move_to(100.3).hold(0.05).move_to(100.32)
+    ref = b.hold(0.1).build()
+
+    def run(n):
+        axis = pe.AxisParams(kind="rigid", substeps=n)
+        return pe.simulate(ref, "p-pi", axis=axis, friction=model, sensors=UNQUANTIZED).x_motor_mm
+
+    truth = run(1024)
+    e8, e16 = (np.abs(run(n) - truth).max() for n in (8, 16))
+    assert e8 / e16 > 3.0
+    assert e8 < 0.02e-3
+
+
+# ---- 2SEP presliding memory -------------------------------------------------------------
+
+FC, K = 0.05, 20.0
+
+
+def madelung(points, step):
+    """Independent reading of Masing's and Madelung's rules on a list of turning points."""
+
+    def virgin(x):
+        return math.copysign(FC * (1 - math.exp(-K * abs(x) / FC)), x)
+
+    stack: list[tuple[float, float]] = []
+    x = z = 0.0
+    d = 0
+    out = []
+    for target in points:
+        dd = 1 if target > x else -1
+        if d != 0 and dd != d:
+            if len(stack) == L.PRESLIDING_MEMORY_DEPTH:
+                del stack[-2:]
+            stack.append((x, z))
+        d = dd
+        n = max(1, int(np.ceil(abs(target - x) / step)))
+        dx = (target - x) / n
+        for _ in range(n):
+            x += dx
+            while stack:
+                xr, zr = stack[-1]
+                xc, zc = stack[-2] if len(stack) >= 2 else (-stack[0][0], -stack[0][1])
+                if d * (x - xc) < 0:
+                    z = zr + d * 2 * FC * (1 - math.exp(-K * abs(x - xr) / (2 * FC)))
+                    break
+                del stack[-2 if len(stack) >= 2 else -1 :]
+            else:
+                z = virgin(x)
+            out.append(z)
+    return np.array(out)
+
+
+def presliding_path(points, step=1e-5):
+    """z1 of the 2SEP kernels along the turning points (lag switched off: F = z1)."""
+    fr = pe.TwoSEPParams(b_nm_mm=1e-9)
+    x, f = hysteresis(fr, points, speed_mm_s=1.0, step_mm=step)
+    return x, f
+
+
+NESTED = [0.02, 0.005, 0.012, 0.008, 0.015, -0.01, 0.001, -0.003, 0.03]
+
+
+def test_2sep_memory_follows_madelungs_rules():
+    _, f = presliding_path(NESTED)
+    np.testing.assert_allclose(f[1:], madelung(NESTED, 1e-5), atol=2e-9)
+
+
+def test_2sep_nested_loop_closes_in_one_cycle_and_is_wiped_out():
+    """A ±2 µm minor loop inside a branch returns exactly to its start, and past it the force
+    is the one of the same path without the minor loop (the loop is forgotten)."""
+    x_a, with_loop = presliding_path([0.02, 0.005, 0.007, 0.005, -0.01])
+    x_b, without = presliding_path([0.02, 0.005, -0.01])
+    at_start = np.flatnonzero(np.isclose(x_a, 0.005, atol=1e-10))[1:]  # the reversal and the return
+    assert len(at_start) == 2
+    assert with_loop[at_start[0]] == pytest.approx(with_loop[at_start[1]], abs=1e-9)  # closes in one cycle
+    np.testing.assert_allclose(with_loop[-1000:], without[-1000:], atol=1e-9)
+    # reversal from saturation: the branch of the earlier release (Masing, span 2·Fc)
+    x, f = presliding_path([0.02, -0.02])
+    i = np.flatnonzero(np.isclose(x, 0.015, atol=1e-10))[-1]  # on the way back
+    z_r = FC * (1 - math.exp(-K * 0.02 / FC))  # the virgin curve at the reversal
+    assert f[i] == pytest.approx(z_r - 2 * FC * (1 - math.exp(-K * 0.005 / (2 * FC))), abs=1e-9)
+
+
+def test_2sep_partial_reversal_restarts_at_the_initial_stiffness():
+    x, f = presliding_path([0.02, 0.018, 0.0185], step=1e-6)
+    i = np.flatnonzero(np.isclose(x, 0.018, atol=1e-10))[-1]  # the reversal point
+    slope = (f[i + 1] - f[i]) / (x[i + 1] - x[i])
+    assert slope == pytest.approx(K, rel=2e-3)
+
+
+def test_2sep_memory_overflow_stays_bounded_and_continuous():
+    """Twelve nested shrinking reversals (deeper than the memory): forces stay in [−Fc, Fc],
+    the memory never exceeds its depth, and no step jumps by more than the forgotten loop."""
+    points = [0.02]
+    for i in range(12):
+        points.append(0.01 + (0.004 / (i + 1)) * (-1) ** i)
+    points.append(-0.02)
+    x, f = presliding_path(points, step=1e-6)
+    assert np.all(np.abs(f) <= FC + 1e-12)
+    assert np.max(np.abs(np.diff(f))) < 2e-3
+    s = np.zeros(L.N_STATE)
+    for dx in np.diff(np.r_[0.0, points]):
+        twosep.memory_update(s, twosep.S_MEM, dx, FC, K)
+        assert s[twosep.S_MEM + twosep.M_N] <= L.PRESLIDING_MEMORY_DEPTH
+
+
+def test_fffo_nominal_copies_keep_the_same_memory():
+    """The FFFO's observer and nominal 2SEP copies use the same memory kernel: after a partial
+    reversal near the target they hold reversal points too."""
+    ref = ProfileBuilder(100.0).hold(0.01).move_to(100.02, 20.0).hold(0.05).move_to(100.015, 20.0).hold(0.05).build()
+    tr = pe.simulate(ref, "p-pi-fffo")
+    n_nominal = tr.final_state[L.FN_MEM + twosep.M_N]
+    n_plant = tr.final_state[twosep.S_MEM + twosep.M_N]
+    assert n_nominal >= 1 and n_plant >= 1
+
+
+def test_reference_solver_follows_the_memory():
+    """solve_ivp with the closure points as events agrees with the kernels on the 1 s
+    five-reversal profile (nested loops included), rigid axis."""
+    pytest.importorskip("scipy")
+    from presliding_env.reference_solver import reference_simulate
+
+    b = ProfileBuilder(100.0).hold(0.005).move_to(100.5).hold(0.15).move_to(100.3).hold(0.15)
+    ref = b.move_to(100.32).hold(0.15).move_to(100.0).hold(0.15).build()
+    ref = pe.Reference(ref.x_ref_mm[:1200], ref.dt)
+    axis = pe.AxisParams(kind="rigid")
+    tr = pe.simulate(ref, "p-pi", axis=axis, friction="2sep", sensors=UNQUANTIZED)
+    s, p = prepare(ref, "p-pi", axis, "2sep", UNQUANTIZED)
+    x = reference_simulate(s, p, ref.x_ref_mm, rtol=1e-9, atol=1e-11, method="LSODA")
+    assert np.abs(tr.x_motor_mm - x).max() < 0.05e-3
+
+
+# ---- friction along the stroke -----------------------------------------------------------
+
+
+def test_friction_map_scales_the_table_friction_by_position():
+    fmap = pe.FrictionMap(amplitudes=(0.2, 0.0, 0.0), wavelengths_mm=(400.0, 130.0, 40.0), phases=(0.0, 0.0, 0.0))
+    np.testing.assert_allclose(fmap.scale([0.0, 100.0, 300.0]), [1.0, 1.2, 0.8])
+    axis = pe.AxisParams(friction_map=fmap)
+    friction = {}
+    for start in (100.0, 300.0):
+        for d in (1.0, -1.0):
+            tr = pe.simulate(pe.settling_move(0.5 * d, start_mm=start, hold_s=0.02), "p-pi", axis=axis)
+            friction[start, d] = np.abs(tr.friction_nm[tr.reference.moves[0].start_step + 20]).item()
+    assert friction[100.0, 1.0] / friction[300.0, 1.0] == pytest.approx(1.2 / 0.8, rel=0.02)
+    # off by default: the same move at both places meets the same friction
+    plain = [
+        pe.simulate(pe.settling_move(0.5, start_mm=s, hold_s=0.02), "p-pi").friction_nm[40] for s in (100.0, 300.0)
+    ]
+    assert plain[0] == pytest.approx(plain[1])
+
+
+def test_friction_map_draws_are_seeded_and_validated():
+    a = pe.FrictionMap.random(np.random.default_rng(3), 0.2)
+    assert a == pe.FrictionMap.random(np.random.default_rng(3), 0.2)
+    assert a != pe.FrictionMap.random(np.random.default_rng(4), 0.2)
+    assert sum(abs(v) for v in a.amplitudes) == pytest.approx(0.2)
+    with pytest.raises(ValueError, match=r"Σ\|aᵢ\|"):
+        pe.FrictionMap(amplitudes=(0.5, 0.5, 0.0))
+    with pytest.raises(ValueError, match=r"wavelengths_mm\[1\]"):
+        pe.FrictionMap(wavelengths_mm=(400.0, 0.0, 40.0))
+    with pytest.raises(ValueError, match="amplitudes"):
+        pe.FrictionMap(amplitudes=(0.1, 0.1))
+    with pytest.raises(ValueError, match="friction_map must be a FrictionMap"):
+        pe.AxisParams(friction_map=0.2)
+    # replayed episode parameters (asdict) rebuild the map
+    axis = pe.AxisParams(friction_map=a)
+    assert pe.AxisParams(**axis.to_dict()) == axis
+
+
+def test_robust_and_duty_plants_and_the_env_randomizer_vary_friction_along_the_stroke():
+    from presliding_env.benchmark import make_suite as suite
+    from presliding_env.envs.axis_env import PreslidingAxisEnv
+
+    robust = suite("robust", seed=0)
+    assert all(sc.axis is not None and sc.axis.friction_map.enabled for sc in robust)
+    duty = [sc for sc in suite("duty", seed=0) if "robust" in sc.tags]
+    assert duty and all(sc.axis.friction_map.enabled for sc in duty)
+    env = PreslidingAxisEnv(randomize={"friction_map": (0.1, 0.3)})
+    env.reset(seed=5)
+    fmap = env.unwrapped.episode.params_info["axis"]["friction_map"]
+    assert 0.1 <= sum(abs(v) for v in fmap["amplitudes"]) <= 0.3
+    env.reset(seed=5)
+    assert env.unwrapped.episode.params_info["axis"]["friction_map"] == fmap
+    with pytest.raises(ValueError, match="friction_map"):
+        PreslidingAxisEnv(randomize={"friction_map": (0.0, 0.9)})
