@@ -105,6 +105,13 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if done:
         plot_learning_curves(done, args.out / "learning_curves.png")
         print(f"wrote {args.out / 'learning_curves.png'} ({len(done)} of {len(runs)} runs)")
+    finished = [r for r in runs if (r / "model.zip").exists()]
+    if finished:
+        from .seeds import seed_rows, seed_table
+
+        rows = seed_rows(finished, suites=args.table_suites, size=args.size)
+        print(f"benchmark seed 0, {args.size} suites; IQM across runs with a 95 % bootstrap interval:")
+        print(seed_table(rows))
     return 0
 
 
@@ -221,6 +228,11 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--timesteps", type=positive_int, default=60000, help="steps per run (default 60000)")
     w.add_argument("--hyperparams", nargs="*", default=[], metavar="K=V", help="overrides for every run")
     w.add_argument("--out", type=Path, default=Path("runs/sweep"), help="folder of the runs (default runs/sweep)")
+    w.add_argument(
+        "--table-suites", type=parse_suites, default=["settle", "duty"],
+        help="suites of the per-seed table printed at the end (default settle,duty)",
+    )  # fmt: skip
+    w.add_argument("--size", choices=["full", "reduced"], default="full", help="size of those suites (default full)")
     _add_ray_args(w)
     w.set_defaults(func=cmd_sweep)
 

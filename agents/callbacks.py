@@ -13,6 +13,7 @@ from __future__ import annotations
 import copy
 import json
 import math
+import time
 from pathlib import Path
 from typing import Any
 
@@ -40,7 +41,7 @@ class SettlingEvalCallback(BaseCallback):
         run_dir: Path,
         env_kwargs: dict[str, Any],
         eval_freq: int,
-        suite: str = "settle",
+        suites: tuple[str, ...] | list[str] = ("settle",),
         size: str = "reduced",
         seed: int = EVAL_SEED,
         verbose: int = 0,
@@ -51,7 +52,9 @@ class SettlingEvalCallback(BaseCallback):
         self.run_dir = Path(run_dir)
         self.policy_env_kwargs = {k: v for k, v in env_kwargs.items() if k in POLICY_ENV_KEYS}
         self.eval_freq = eval_freq
-        self.scenarios = make_suite(suite, seed, size)
+        self.suites = {name: make_suite(name, seed, size) for name in suites}
+        self.scenarios = [sc for scenarios in self.suites.values() for sc in scenarios]
+        self._t0 = time.monotonic()
         self.seed = seed
         self.best: tuple[float, float] | None = None
         self._next = 0
@@ -65,6 +68,7 @@ class SettlingEvalCallback(BaseCallback):
                 self._last_logged = max(self._last_logged, int(row["timesteps"]))
 
     def _on_training_start(self) -> None:
+        self._t0 = time.monotonic()
         self._next = (self.num_timesteps // self.eval_freq + 1) * self.eval_freq
         due = (self.num_timesteps // self.eval_freq) * self.eval_freq
         if due > self._last_logged and due > 0:
@@ -85,13 +89,21 @@ class SettlingEvalCallback(BaseCallback):
             frozen.venv = None  # type: ignore[assignment]
             frozen.training = False
         policy = FrozenPolicy(self.model, frozen, self.policy_env_kwargs, "agent")
-        summary = summarize(evaluate(policy, self.scenarios, seeds=[self.seed]))[0]
+        records = evaluate(policy, self.scenarios, seeds=[self.seed])
+        summary = summarize(records)[0]
         returns = [ep["r"] for ep in self.model.ep_info_buffer] if self.model.ep_info_buffer else []
         row = {
             "timesteps": int(self.num_timesteps),
+            "wall_s": time.monotonic() - self._t0,  # since this process started training
             "summary": summary,
             "train_return_mean": float(np.mean(returns)) if returns else None,
         }
+        if len(self.suites) > 1:
+            names = {sc.name for sc in self.scenarios}
+            row["suites"] = {
+                suite: summarize([r for r in records if r["scenario"] in {sc.name for sc in scs} & names])[0]
+                for suite, scs in self.suites.items()
+            }
         self.logger.record("eval/median_settling_ms", 1e3 * summary["median_settling_time_s"])
         self.logger.record("eval/p90_settling_ms", 1e3 * summary["p90_settling_time_s"])
         self.logger.record("eval/fraction_settled", summary["fraction_settled"])

@@ -5,7 +5,8 @@ An env entry holds Zoo's keys (``n_timesteps``, ``n_envs``, ``policy``, ``normal
 Zoo's meaning: ``normalize`` is ``true`` (observations and rewards), ``false``, or a dict of
 VecNormalize arguments (the shipped configs: ``{norm_obs: true, norm_reward: false}``).  The
 top-level ``agents_run_settings`` section holds what only ``python -m agents train`` uses
-(``eval_freq``, ``checkpoint_freq``, ``keep_checkpoints``, optional ``max_episode_steps``); Zoo
+(``eval_freq``, ``eval_suites``, ``checkpoint_freq``, ``keep_checkpoints``, optional
+``max_episode_steps``; a sub-mapping named after an env id holds settings for that id only); Zoo
 never reads it.  ``--hyperparams key=value`` overrides any of them; values are parsed as YAML
 (``learning_rate=1e-3``, ``policy_kwargs={net_arch: [128, 128]}``).
 """
@@ -31,6 +32,7 @@ RUN_KEYS = (
     "max_episode_steps",
     "env_kwargs",
     "eval_freq",
+    "eval_suites",
     "checkpoint_freq",
     "keep_checkpoints",
 )
@@ -82,7 +84,10 @@ def load_config(algo: str, env_id: str, overrides: list[str] | None = None, env_
     key = env_id.split(":", 1)[-1]
     if key not in table:
         raise ConfigError(f"{path.name} has no entry for env {key!r}; entries: {', '.join(sorted(table))}")
-    entry = {**copy.deepcopy(table.get(PROJECT_SECTION) or {}), **copy.deepcopy(table[key])}
+    project = copy.deepcopy(table.get(PROJECT_SECTION) or {})
+    per_env = project.pop(key, None) or {}  # run settings for this env id only
+    project = {k: v for k, v in project.items() if not isinstance(v, dict) or k in RUN_KEYS}
+    entry = {**project, **per_env, **copy.deepcopy(table[key])}
     for text in overrides or []:
         k, v = parse_override(text)
         entry[k] = v
@@ -91,6 +96,7 @@ def load_config(algo: str, env_id: str, overrides: list[str] | None = None, env_
     run.setdefault("n_envs", 1)
     run.setdefault("normalize", True)
     run.setdefault("eval_freq", 10_000)
+    run.setdefault("eval_suites", ["settle"])
     run.setdefault("checkpoint_freq", 10_000)
     run.setdefault("keep_checkpoints", 3)
     run.setdefault("max_episode_steps", None)
@@ -104,11 +110,22 @@ def load_config(algo: str, env_id: str, overrides: list[str] | None = None, env_
         if isinstance(run[k], bool) or not isinstance(run[k], int) or not 1 <= run[k] <= MAX_STEPS:
             raise ConfigError(f"{k}={run[k]!r} must be a positive integer (at most {MAX_STEPS:.0e})")
     run["normalize"] = normalize_kwargs(run["normalize"])
+    run["eval_suites"] = eval_suites(run["eval_suites"])
     mes = run["max_episode_steps"]
     if mes is not None and (isinstance(mes, bool) or not isinstance(mes, int) or mes < 1):
         raise ConfigError(f"max_episode_steps={mes!r} must be a positive integer or null")
     check_algo_kwargs(algo, entry)
     return run, entry
+
+
+def eval_suites(value: Any) -> list[str]:
+    """The training evaluation's suites (reduced size, seed 1000): a non-empty list of names."""
+    from presliding_env.benchmark import SUITES
+
+    names = [value] if isinstance(value, str) else value
+    if not isinstance(names, list) or not names or any(n not in SUITES for n in names):
+        raise ConfigError(f"eval_suites={value!r} must be a non-empty list of {', '.join(SUITES)}")
+    return list(dict.fromkeys(names))
 
 
 def normalize_kwargs(value: Any) -> dict[str, Any] | bool:

@@ -40,6 +40,20 @@ def curves_by_algo(runs: list[Path]) -> dict[str, dict[str, np.ndarray]]:
     return out
 
 
+def band(y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per step (column): IQM over seeds (rows) and its 95 % bootstrap interval; with fewer than
+    3 seeds the mean and min..max."""
+    from .seeds import iqm_interval
+
+    with warnings.catch_warnings():  # steps without any finished episode yet are NaN
+        warnings.simplefilter("ignore", RuntimeWarning)
+        if y.shape[0] < 3:
+            return np.nanmean(y, axis=0), np.nanmin(y, axis=0), np.nanmax(y, axis=0)
+    cols = [iqm_interval(list(y[:, j]), n_resamples=500) for j in range(y.shape[1])]
+    c, lo, hi = (np.array(v) for v in zip(*cols, strict=True))
+    return c, lo, hi
+
+
 def _ms(t: float) -> float:
     return 1e3 * t if math.isfinite(t) else np.nan
 
@@ -53,18 +67,15 @@ def plot_learning_curves(runs: list[Path], path: Path) -> None:
     data = curves_by_algo(runs)
     fig, axes = plt.subplots(1, 3, figsize=(15, 4))
     panels = [
-        ("median_settling_ms", "median settling time, reduced settle suite [ms]"),
+        ("median_settling_ms", "median settling time, training evaluation suites [ms]"),
         ("fraction_settled", "fraction of moves settled"),
         ("return", "mean training episode return"),
     ]
     for ax, (key, label) in zip(axes, panels, strict=True):
         for algo, d in data.items():
             y = d[key]
-            with warnings.catch_warnings():  # steps without any finished episode yet are NaN
-                warnings.simplefilter("ignore", RuntimeWarning)
-                mean = np.nanmean(y, axis=0)
-                lo, hi = np.nanmin(y, axis=0), np.nanmax(y, axis=0)
-            ax.plot(d["steps"], mean, label=f"{algo.upper()} (n={y.shape[0]} seeds)")
+            centre, lo, hi = band(y)
+            ax.plot(d["steps"], centre, label=f"{algo.upper()} (n={y.shape[0]} seeds)")
             ax.fill_between(d["steps"], lo, hi, alpha=0.2)
         ax.set_xlabel("environment steps")
         ax.set_ylabel(label)
@@ -75,7 +86,7 @@ def plot_learning_curves(runs: list[Path], path: Path) -> None:
         axes[0].axhline(1e3 * ref["median_settling_time_s"], color="0.3", ls=style, lw=1, label=c.upper())
     axes[0].legend(fontsize=8)
     axes[0].set_yscale("log")
-    fig.suptitle("learning curves: mean over seeds, band = min..max")
+    fig.suptitle("learning curves: IQM over seeds, band = 95 % bootstrap interval (min..max below 3 seeds)")
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)

@@ -275,6 +275,7 @@ def _train(
                 out,
                 run["env_kwargs"],
                 run["eval_freq"],
+                suites=run.get("eval_suites", ["settle"]),
                 size=eval_suite_size,
                 verbose=verbose,
                 on_evaluation=on_evaluation,

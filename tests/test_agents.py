@@ -61,6 +61,7 @@ def test_train_resume_evaluate(tmp_path):
     train(None, None, out, timesteps=300, resume=True, progress_bar=False)
     rows = [json.loads(x) for x in (out / "evaluations.jsonl").read_text().splitlines()]
     assert [r["timesteps"] for r in rows] == [200]  # dropped with the lost steps, then redone once
+    assert rows[0]["wall_s"] > 0.0 and "suites" not in rows[0]  # one eval suite: no per-suite split
     agent = load_agent(out, prefer_best=False)
     assert agent.model.num_timesteps == 300 and agent.normalizer is not None
     recs = evaluate(agent, [Scenario("s", settling_move(0.5, 100.0, hold_s=0.05))])

@@ -22,7 +22,8 @@ TINY = ["learning_starts=32", "batch_size=16", "buffer_size=4000", "policy_kwarg
 
 def _sweep(out: Path, timesteps: int, every: int) -> list[str]:
     return [sys.executable, "-m", "agents", "sweep", "--algos", "sac", "--seeds", "0,1", "--timesteps", str(timesteps),
-            "--out", str(out), "--hyperparams", *TINY, f"eval_freq={every}", "checkpoint_freq=200"]  # fmt: skip
+            "--out", str(out), "--hyperparams", *TINY, f"eval_freq={every}", "checkpoint_freq=200",
+            "--table-suites", "settle", "--size", "reduced"]  # fmt: skip
 
 
 def _evaluations(run: Path) -> list[int]:
@@ -38,11 +39,13 @@ def test_local_ray_sweep_of_two_tiny_runs(tmp_path):
         assert (run / "model.zip").exists() and _evaluations(run) == [150, 300]
         assert json.loads((run / "config.json").read_text())["seed"] == seed
     assert (out / "learning_curves.png").stat().st_size > 10_000
+    assert r.stdout.count("| sac-seed") == 2 and "| IQM of 2 [95 % CI] | settle |" in r.stdout  # per-seed table
     from agents.model_io import load_agent
 
     assert load_agent(out / "sac-seed1").model.num_timesteps == 300  # a trial's folder is an agents run
 
 
+@pytest.mark.slow  # about 4 min on a 2-core machine: two sweeps of 3000 steps and a Ray restore
 def test_an_interrupted_sweep_finishes_when_run_again(tmp_path):
     out = tmp_path / "sweep"
     cmd = _sweep(out, 3000, 1000)

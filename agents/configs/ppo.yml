@@ -27,3 +27,31 @@ agents_run_settings:  # python -m agents train only (RL Zoo reads just the env e
   eval_freq: 20000
   checkpoint_freq: 20000
   keep_checkpoints: 3
+  PreslidingAxisDuty-v0:  # per env id: evaluate on settle + duty, rarely (PPO runs ~1e5 steps/s)
+    eval_freq: 1000000
+    eval_suites: [settle, duty]
+    checkpoint_freq: 2000000
+
+# The fast recipe: massively parallel PPO on the native vector env, trained on whole duty
+# cycles (every stop scored) as a residual on top of the P-PI-FFFO, with the overshoot
+# penalty on.  python -m agents train --algo ppo --env PreslidingAxisDuty-v0
+PreslidingAxisDuty-v0:
+  n_timesteps: 4000000
+  n_envs: 1024
+  normalize: {norm_obs: true, norm_reward: false}
+  env_kwargs:
+    base_controller: p-pi-fffo
+    randomize: mild
+    w_overshoot: 2.0
+  policy: MlpPolicy
+  learning_rate: 1.0e-4
+  n_steps: 64
+  batch_size: 8192
+  n_epochs: 5
+  gamma: 0.99
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs:
+    net_arch: [64, 64]
+    log_std_init: -2.5
