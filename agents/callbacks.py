@@ -99,9 +99,8 @@ class SettlingEvalCallback(BaseCallback):
             "train_return_mean": float(np.mean(returns)) if returns else None,
         }
         if len(self.suites) > 1:
-            names = {sc.name for sc in self.scenarios}
             row["suites"] = {
-                suite: summarize([r for r in records if r["scenario"] in {sc.name for sc in scs} & names])[0]
+                suite: summarize([r for r in records if r["scenario"] in {sc.name for sc in scs}])[0]
                 for suite, scs in self.suites.items()
             }
         self.logger.record("eval/median_settling_ms", 1e3 * summary["median_settling_time_s"])

@@ -132,7 +132,7 @@ NOM_M, NOM_C, NOM_F_TAU, NOM_FC, NOM_FS, NOM_VS, NOM_DELTA, NOM_K, NOM_B = PARAM
     ("X_MIN", "stroke_min_mm"),  # end stops [mm]
     ("X_MAX", "stroke_max_mm"),
     ("SUBSTEPS", "substeps"),  # plant sub-steps per control period
-    ("CONTACT_REFINE", "contact_refine"),  # sub-step split for 1 ms from a nut contact change
+    ("CONTACT_REFINE", "contact_refine"),  # sub-step split for 20 ms from a nut contact change
     ("FB_FC", "bearing_friction_nm"),  # bearing Dahl friction level [Nm] (0 disables)
     ("FB_SIGMA", "bearing_stiffness"),  # bearing Dahl stiffness [Nm/mm]
 )

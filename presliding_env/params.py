@@ -45,7 +45,7 @@ class AxisParams:
     max_speed_mm_s         mm/s       1480      velocity reference limit, (0, 1e5]
     control_period_s       s          5e-4      sampling time, [1e-5, 0.1]
     substeps               –          8         plant sub-steps per control period, [1, 10000]
-    contact_refine         –          4         two-mass: each sub-step split in this many for 1 ms
+    contact_refine         –          4         two-mass: each sub-step split in this many for 20 ms
                                                 from a nut contact change (impacts), [1, 64]; 1 = off
     friction_map           –          off       FrictionMap: table friction scale along the stroke
     =====================  =========  ========  ============================================

@@ -20,11 +20,11 @@ mode), A-stable for stiff presliding, stiff contact and regularized Coulomb fric
 step whose own path δ(τ) = δ + τ·(v̄m − v̄t) crosses a gap edge is split there and the
 remainder is solved with the new contact state.
 
-Nut impacts: a sub-step that would cross a gap edge, and every sub-step for 1 ms after a
-contact change, is run as ``contact_refine`` shorter steps.  The bounces that follow an
-impact ring the 809 Hz nut mode in short contacts; resolving them at h/4 takes the error on
-3–120 mm closed-loop moves from 0.8–1.1 µm to ≤ 0.22 µm (``docs/physics.md``) while cruise
-and holds keep the coarse step.
+Nut impacts: a sub-step that would cross a gap edge, and every sub-step for
+``REFINE_WINDOW_S`` (20 ms) after a contact change, is run as ``contact_refine`` shorter
+steps.  The bounces that follow an impact ring the 809 Hz nut mode in short contacts;
+resolving them at h/4 takes the error on 3–120 mm closed-loop moves from 0.8–1.1 µm to
+≤ 0.04 µm with friction (``docs/physics.md``) while cruise and holds keep the coarse step.
 
 End stops: the table is stopped inelastically at ``stroke_min_mm``/``stroke_max_mm`` (position
 clamped, velocity into the stop zeroed) and ``state[END_STOP]`` is set.

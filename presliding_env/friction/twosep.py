@@ -190,15 +190,22 @@ def memory_slope(m, o: int, d: float, fc: float, k: float) -> float:
 
 
 @kernel
-def lag_update(f: float, dz1: float, dx: float, v: float, fc, fs, vs, delta, b) -> float:
-    """Exact update of dF/dx = dz1/dx + (B/|S|)·(S − F)·sgn(dx) over the distance |dx|,
-    with z1 changing by dz1 at a constant rate along the step (second order; adding dz1
-    before the relaxation would be a first-order splitting)."""
+def _lag_terms(dx: float, v: float, fc, fs, vs, delta, b):
+    """(S(v), e^(−r), (1 − e^(−r))/r) of the lag over the distance |dx|, r = B·|dx|/|S|."""
     s_abs = stribeck_abs(v, fc, fs, vs, delta)
     s = s_abs if v > 0.0 else (-s_abs if v < 0.0 else 0.0)
     r = b * abs(dx) / s_abs
     decay = math.exp(-r)
     gain = (1.0 - decay) / r if r > 1e-8 else 1.0 - 0.5 * r
+    return s, decay, gain
+
+
+@kernel
+def lag_update(f: float, dz1: float, dx: float, v: float, fc, fs, vs, delta, b) -> float:
+    """Exact update of dF/dx = dz1/dx + (B/|S|)·(S − F)·sgn(dx) over the distance |dx|,
+    with z1 changing by dz1 at a constant rate along the step (second order; adding dz1
+    before the relaxation would be a first-order splitting)."""
+    s, decay, gain = _lag_terms(dx, v, fc, fs, vs, delta, b)
     return s + (f - s) * decay + dz1 * gain
 
 
@@ -214,11 +221,7 @@ def tangent(s, p, v_pred: float, h: float):
     fc, k = p[P_FC], p[P_K]
     step = 2.0 * h
     f = s[FT0 + ST_FORCE]
-    s_abs = stribeck_abs(v_pred, fc, p[P_FS], p[P_VS], p[P_DELTA])
-    target = s_abs if v_pred > 0.0 else (-s_abs if v_pred < 0.0 else 0.0)
-    r = p[P_B] * abs(step * v_pred) / s_abs
-    decay = math.exp(-r)
-    gain = (1.0 - decay) / r if r > 1e-8 else 1.0 - 0.5 * r
+    target, decay, gain = _lag_terms(step * v_pred, v_pred, fc, p[P_FS], p[P_VS], p[P_DELTA], p[P_B])
     b = 0.5 * step * memory_slope(s, S_MEM, sign(v_pred), fc, k) * gain
     return f + 0.5 * (target - f) * (1.0 - decay), b
 
