@@ -11,7 +11,7 @@ from presliding_env.benchmark import SUITES, evaluate, summarize
 from presliding_env.cli_args import name_list, parse_seeds
 from presliding_env.report import format_table, plot_settling_vs_distance, write_csv, write_json
 
-CONTROLLERS = ("p-pi", "pi-pi", "p-pi-fffo")
+CONTROLLERS = ("p-pi", "pi-pi", "p-pi-fffo", "p-pi-fffo-ag")
 ILC_NAMES = ("p-pi-ilc", "p-pi-fffo-ilc")
 
 

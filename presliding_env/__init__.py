@@ -3,7 +3,7 @@ the paper's reference controllers (P-PI, PI-PI, P-PI-FFFO) and gymnasium environ
 
 from __future__ import annotations
 
-from .control import PIPI, PPI, PPIFFFO, Controller, NoController, make_controller
+from .control import PIPI, PPI, PPIFFFO, PPIFFFOAG, Controller, NoController, make_controller
 from .friction import (
     FRICTION_MODELS,
     CoulombParams,
@@ -28,6 +28,7 @@ __all__ = [
     "PIPI",
     "PPI",
     "PPIFFFO",
+    "PPIFFFOAG",
     "AxisParams",
     "Controller",
     "CoulombParams",

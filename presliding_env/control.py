@@ -5,7 +5,8 @@ environments and the thin Python wrappers below call.  Discrete forms (Ts = cont
 
     v_cmd = sat_vmax(P·e + x_int),  x_int += I·e·Ts          (PI-PI only, e = x_ref − x̂)
     u_PI  = Kp·(v_cmd − v̂) + v_int,  v_int += Ki·(v_cmd − v̂)·Ts
-    u     = sat_umax(u_PI + F̂ + Δu)                           (F̂ only with the FFFO)
+    u     = sat_umax(u_PI + F̂ + u_AG + Δu)                    (F̂ only with the FFFO)
+    u_AG  = sat_ag(kv_ag·(c_ag·e − v̂))  while x_ref holds, else 0   (approach gain, off by default)
 
 Anti-windup (on by default): an integrator does not integrate while the torque (or, for the
 outer one, the velocity reference) is saturated and its input pushes further into the limit.
@@ -86,6 +87,10 @@ def controller_step(s, p, x_ref: float, u_residual: float) -> float:
         u_base = p[L.KP] * ev + s[L.INT_V]
         if ctrl == L.CTRL_FFFO:
             u_base += fffo_step(s, p, v_cmd)
+        kv_ag = p[L.AG_KV]
+        if kv_ag > 0.0 and x_ref == s[L.X_REF_PREV]:
+            lim = p[L.AG_LIMIT]
+            u_base += min(lim, max(-lim, kv_ag * (p[L.AG_C] * e - s[L.V_MEAS])))
     s[L.U_BASE] = u_base
     u = u_base + u_residual
     saturated = False
@@ -122,7 +127,18 @@ class Controller:
     ki           Nm/mm       0.1      velocity-loop integral, [0, 1e4]
     p            1/s         100      position-loop gain, [0, 1e5]
     antiwindup   –           True     conditional integration at saturation
+    approach_kv  Nm/(mm/s)   0        approach gain while the reference holds, [0, 1] (0: off)
+    approach_c   1/s         300      its velocity command per mm of error, [0, 1e5]
+    approach_limit_nm  Nm    0.2      its torque limit, (0, 100]
     ===========  ==========  =======  ====================================
+
+    The approach gain adds ``u_AG = sat(approach_kv·(approach_c·e − v̂))`` to the torque while
+    the reference holds (x_ref equal to the previous period's): after a stop, a velocity
+    command steeper than the position loop's P·e, tracked with its own velocity gain.  The
+    velocity loop's integrator absorbs a torque offset only at Ki/Kp = 10 1/s, so for the last
+    tens of milliseconds of an approach ``u_AG`` shifts the velocity by up to
+    ``approach_limit_nm/kp`` (20 mm/s), where the linear approach P·e has become slow.  It is
+    what :class:`PPIFFFOAG` ("p-pi-fffo-ag") adds to the FFFO.
     """
 
     name: ClassVar[str] = ""
@@ -131,10 +147,20 @@ class Controller:
     ki: float = 0.1
     p: float = 100.0
     antiwindup: bool = True
+    approach_kv: float = 0.0
+    approach_c: float = 300.0
+    approach_limit_nm: float = 0.2
 
     def __post_init__(self) -> None:
         o = type(self).__name__
         object.__setattr__(self, "kp", check_range(o, "kp", self.kp, 0, 100, unit="Nm/(mm/s)"))
+        object.__setattr__(self, "approach_kv", check_range(o, "approach_kv", self.approach_kv, 0, 1, unit="Nm/(mm/s)"))
+        object.__setattr__(self, "approach_c", check_range(o, "approach_c", self.approach_c, 0, 1e5, unit="1/s"))
+        object.__setattr__(
+            self,
+            "approach_limit_nm",
+            check_range(o, "approach_limit_nm", self.approach_limit_nm, 0, 100, low_open=True, unit="Nm"),
+        )
         object.__setattr__(self, "ki", check_range(o, "ki", self.ki, 0, 1e4, unit="Nm/mm"))
         object.__setattr__(self, "p", check_range(o, "p", self.p, 0, 1e5, unit="1/s"))
         object.__setattr__(self, "antiwindup", bool(self.antiwindup))
@@ -305,16 +331,40 @@ class PPIFFFO(Controller):
         pack_block(L.PARAMS, "fffo", self, params)
 
 
-CONTROLLERS: dict[str, type[Controller]] = {c.name: c for c in (PPI, PIPI, PPIFFFO, NoController)}
+@dataclass(frozen=True)
+class PPIFFFOAG(PPIFFFO):
+    """P-PI-FFFO with the approach gain on (``approach_kv`` 0.01 Nm/(mm/s), ``approach_c``
+    500 1/s, ``approach_limit_nm`` 0.2 Nm; see :class:`Controller`).  The values were chosen on
+    the training evaluation's scenario draw (seed 1000), never on the benchmark's, from a scan
+    of kv ∈ {0.005, 0.0075, 0.01} × c ∈ {300, 400, 500} (docs/benchmark.md): c = 300 overshoots
+    least, c = 500 settles fastest.  It is the base of the shipped ``ppo-duty-ag`` agent."""
+
+    name: ClassVar[str] = "p-pi-fffo-ag"
+    approach_kv: float = 0.01
+    approach_c: float = 500.0
 
 
-def make_controller(spec: str | Controller | None) -> Controller:
-    """Controller from a name ("p-pi", "pi-pi", "p-pi-fffo", "none") or an instance."""
+CONTROLLERS: dict[str, type[Controller]] = {c.name: c for c in (PPI, PIPI, PPIFFFO, PPIFFFOAG, NoController)}
+
+
+def make_controller(spec: str | Controller | dict[str, Any] | None) -> Controller:
+    """Controller from a name ("p-pi", "pi-pi", "p-pi-fffo", "p-pi-fffo-ag", "none"), an
+    instance, or a dict ``{"controller": name, **fields}`` (what ``Controller.to_dict`` gives,
+    e.g. ``{"controller": "p-pi-fffo-ag", "approach_c": 300}``)."""
     if spec is None:
         return NoController()
     if isinstance(spec, Controller):
         return spec
+    fields: dict[str, Any] = {}
+    if isinstance(spec, dict):
+        fields = {k: v for k, v in spec.items() if k != "controller"}
+        spec = spec.get("controller", "")
     key = str(spec).lower()
     if key not in CONTROLLERS:
         raise ValueError(f"controller={spec!r} is unknown; choose one of {', '.join(map(repr, CONTROLLERS))}")
-    return CONTROLLERS[key]()
+    cls = CONTROLLERS[key]
+    known = {f for f in cls.__dataclass_fields__}
+    unknown = sorted(set(fields) - known)
+    if unknown:
+        raise ValueError(f"controller {key!r} has no field {unknown}; fields: {', '.join(sorted(known))}")
+    return cls(**fields)

@@ -83,7 +83,7 @@ TS, U_MAX, V_MAX = PARAMS.block(
     ("U_MAX", "torque_limit_nm"),  # torque limit [Nm]
     ("V_MAX", "max_speed_mm_s"),  # max axis speed, limits the velocity reference [mm/s]
 )
-CTRL, KP, KI, PGAIN, IGAIN, ANTIWINDUP = PARAMS.block(
+CTRL, KP, KI, PGAIN, IGAIN, ANTIWINDUP, AG_KV, AG_C, AG_LIMIT = PARAMS.block(
     "controller",
     ("CTRL", "kind"),  # CTRL_NONE, CTRL_PPI, CTRL_PIPI or CTRL_FFFO
     ("KP", "kp"),  # velocity-loop proportional gain [Nm/(mm/s)]
@@ -91,6 +91,9 @@ CTRL, KP, KI, PGAIN, IGAIN, ANTIWINDUP = PARAMS.block(
     ("PGAIN", "p"),  # position-loop gain [1/s]
     ("IGAIN", "outer_integral_gain"),  # position-loop integral gain [1/s^2] (PI-PI)
     ("ANTIWINDUP", "antiwindup"),  # 1.0 = conditional integration while saturated
+    ("AG_KV", "approach_kv"),  # approach gain while the reference holds [Nm/(mm/s)] (0 = off)
+    ("AG_C", "approach_c"),  # its velocity command per mm of error [1/s]
+    ("AG_LIMIT", "approach_limit_nm"),  # its torque limit [Nm]
 )
 NOM_M, NOM_C, NOM_F_TAU, NOM_FC, NOM_FS, NOM_VS, NOM_DELTA, NOM_K, NOM_B = PARAMS.block(
     "fffo",  # the observer's identified (nominal) model

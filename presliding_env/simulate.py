@@ -182,7 +182,7 @@ def simulate(
     Parameters
     ----------
     reference : Reference from :mod:`presliding_env.references`.
-    controller : "p-pi", "pi-pi", "p-pi-fffo", "none" or a Controller instance.
+    controller : "p-pi", "pi-pi", "p-pi-fffo", "p-pi-fffo-ag", "none" or a Controller instance.
     axis, friction, sensors : plant, friction model (name, params or dict) and sensor options.
     residual_nm : optional torque added to the controller output, one value per step [Nm].
     seed : seeds the encoder-noise stream (used only when ``sensors.noise_std_mm > 0``).

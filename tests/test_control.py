@@ -49,6 +49,26 @@ def test_fffo_adds_its_friction_estimate():
     assert uf == pytest.approx(min(1.9, up + fhat), rel=1e-9, abs=1e-12) or uf != up
 
 
+def test_approach_gain_acts_only_while_the_reference_holds_and_saturates():
+    base, ag = pe.PPI().bind(), pe.PPI(approach_kv=0.01, approach_c=300.0, approach_limit_nm=0.2).bind()
+    # the first period has no previous reference (x_ref_prev = 0 ≠ 0.02): no approach term
+    assert ag.step(0.02, 0.0, 0.0) == base.step(0.02, 0.0, 0.0)
+    # holding: + sat(kv·(c·e − v̂)) = 0.01·(300·0.02 − 2) = 0.04 Nm on top of the P-PI law
+    u_base, u_ag = base.step(0.02, 0.0, 2.0), ag.step(0.02, 0.0, 2.0)
+    assert u_ag - u_base == pytest.approx(0.04)
+    assert ag.state[L.U_BASE] == pytest.approx(u_ag)  # part of the base controller's output
+    u_base, u_ag = base.step(0.02, -0.2, 2.0), ag.step(0.02, -0.2, 2.0)  # e = 0.22 mm: saturated
+    assert u_ag - u_base == pytest.approx(0.2)  # the integrators agree: they integrate v_cmd − v̂ only
+    u_base, u_ag = base.step(0.5, 0.0, 0.0), ag.step(0.5, 0.0, 0.0)  # the reference moved: off again
+    assert u_ag == pytest.approx(u_base)
+    preset = pe.make_controller("p-pi-fffo-ag")
+    assert isinstance(preset, pe.PPIFFFO) and (preset.approach_kv, preset.approach_c) == (0.01, 500.0)
+    assert pe.PPIFFFO().approach_kv == 0.0  # off unless asked for
+    tuned = pe.make_controller({"controller": "p-pi-fffo-ag", "approach_c": 300.0})
+    assert tuned == pe.PPIFFFOAG(approach_c=300.0)
+    assert pe.make_controller(tuned.to_dict()) == tuned  # round trip through the dict form
+
+
 def test_bound_controller_equals_the_closed_loop_kernel():
     ref = pe.settling_move(0.2, hold_s=0.05)
     tr = pe.simulate(ref, "p-pi-fffo", sensors=pe.SensorParams(), friction="2sep")
@@ -76,6 +96,10 @@ def test_non_finite_input_raises_and_leaves_the_state(bad):
         (lambda: pe.PIPI(i=-1), "i"),
         (lambda: pe.PPIFFFO(residual_filter_s=2.0), "residual_filter_s"),
         (lambda: pe.make_controller("pid"), "unknown"),
+        (lambda: pe.make_controller({"controller": "p-pi", "gain": 1.0}), "no field"),
+        (lambda: pe.PPI(approach_kv=2.0), "approach_kv"),
+        (lambda: pe.PPIFFFOAG(approach_c=-1.0), "approach_c"),
+        (lambda: pe.PPIFFFOAG(approach_limit_nm=0.0), "approach_limit_nm"),
     ],
 )
 def test_bad_controller_parameters(make, match):

@@ -67,7 +67,7 @@ class PreslidingAxisEnv(gym.Env):
         band for the last 50 ms.
 
         ## Arguments
-        ``base_controller`` ("p-pi", "pi-pi", "p-pi-fffo", "none"), ``friction`` (name, params or
+        ``base_controller`` ("p-pi", "pi-pi", "p-pi-fffo", "p-pi-fffo-ag", "none"), ``friction`` (name, params or
         dict), ``backlash_mm``, ``max_residual_nm`` (0, 1.9], ``task`` ("settle", "profile", "duty"),
         ``randomize`` (None, "mild", "wide" or a dict, see :mod:`presliding_env.envs.randomize`),
         ``privileged`` (bool), ``w_action``, ``w_rate``, ``w_overshoot`` (≥ 0), ``noise_std_mm``, ``quantize``,
@@ -81,7 +81,7 @@ class PreslidingAxisEnv(gym.Env):
 
     def __init__(
         self,
-        base_controller: str = "p-pi",
+        base_controller: str | dict[str, Any] = "p-pi",
         friction: Any = "2sep",
         backlash_mm: float = 0.02,
         max_residual_nm: float = 0.2,
