@@ -34,6 +34,17 @@ def positive_int(text: str) -> int:
     return int(f)
 
 
+def positive_float(text: str) -> float:
+    """A number in (0, 1e6] ('inf', 'nan', '0', 'abc' are errors)."""
+    try:
+        f = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (0 < f <= 1e6):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a number in (0, 1e6]")
+    return f
+
+
 def _threads(n: int | None) -> None:
     if n:
         import torch
@@ -63,6 +74,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         out,
         timesteps=args.timesteps,
         seed=args.seed,
+        minutes=args.minutes,
         n_envs=args.n_envs,
         hyperparams=args.hyperparams,
         env_kwargs=args.env_kwargs,
@@ -190,6 +202,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--hyperparams", nargs="*", default=[], metavar="K=V", help="override keys of agents/configs/<algo>.yml"
     )
     t.add_argument("--timesteps", type=positive_int, help="total env steps (default: config n_timesteps)")
+    t.add_argument(
+        "--minutes", type=positive_float,
+        help="stop after this much training time (evaluations excluded), evaluating there; with "
+        "--hyperparams 'eval_at_minutes=[5, 10]' it evaluates at those times too",
+    )  # fmt: skip
     t.add_argument("--seed", type=int, help="seed of model and envs (default 0; with --resume: the run's)")
     t.add_argument("--n-envs", type=positive_int, help="parallel envs in the native vector env (default: config)")
     t.add_argument("--out", type=Path, help="run directory (default runs/<algo>-<env>-seed<seed>)")

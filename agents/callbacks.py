@@ -46,9 +46,19 @@ class SettlingEvalCallback(BaseCallback):
         seed: int = EVAL_SEED,
         verbose: int = 0,
         on_evaluation: Any = None,
+        evaluate_at_start: bool = False,
+        eval_at_minutes: tuple[float, ...] | list[float] = (),
+        max_train_minutes: float | None = None,
     ) -> None:
         super().__init__(verbose)
         self.on_evaluation = on_evaluation
+        self.evaluate_at_start = evaluate_at_start  # record the untrained policy (the base controller's level)
+        # training time marks [s]: evaluate when the training time (wall time minus the time spent
+        # in these evaluations) passes each; stop after max_train_minutes (evaluating there too)
+        self.max_train_s = None if max_train_minutes is None else 60.0 * max_train_minutes
+        marks = {60.0 * m for m in eval_at_minutes} | ({self.max_train_s} if self.max_train_s else set())
+        self._marks = sorted(m for m in marks if self.max_train_s is None or m <= self.max_train_s)
+        self._eval_s = 0.0
         self.run_dir = Path(run_dir)
         self.policy_env_kwargs = {k: v for k, v in env_kwargs.items() if k in POLICY_ENV_KEYS}
         self.eval_freq = eval_freq
@@ -63,6 +73,8 @@ class SettlingEvalCallback(BaseCallback):
         if log.exists():  # resumed run: keep the best score so far
             for line in log.read_text().splitlines():
                 row = json.loads(line)
+                if int(row["timesteps"]) == 0:
+                    continue  # the untrained policy's row is no candidate
                 key = score_key(row["summary"])
                 self.best = key if self.best is None or key > self.best else self.best
                 self._last_logged = max(self._last_logged, int(row["timesteps"]))
@@ -71,18 +83,31 @@ class SettlingEvalCallback(BaseCallback):
         self._t0 = time.monotonic()
         self._next = (self.num_timesteps // self.eval_freq + 1) * self.eval_freq
         due = (self.num_timesteps // self.eval_freq) * self.eval_freq
-        if due > self._last_logged and due > 0:
+        if self.evaluate_at_start and self.num_timesteps == 0 and not self._last_logged:
+            self.run_evaluation(candidate=False)
+        elif due > self._last_logged and due > 0:
             # resumed from a checkpoint saved at an evaluation step whose evaluation never
             # finished (killed in between): do it now, so the curve has no hole
             self.run_evaluation()
+
+    def train_s(self) -> float:
+        """Seconds of training since this process started it, evaluations excluded."""
+        return time.monotonic() - self._t0 - self._eval_s
 
     def _on_step(self) -> bool:
         if self.num_timesteps >= self._next:
             self._next += self.eval_freq
             self.run_evaluation()
-        return True
+        elif self._marks and self.train_s() >= self._marks[0]:
+            self._marks = [m for m in self._marks if m > self.train_s()]
+            self.run_evaluation()
+        return self.max_train_s is None or self.train_s() < self.max_train_s
 
-    def run_evaluation(self) -> dict[str, Any]:
+    def run_evaluation(self, candidate: bool = True) -> dict[str, Any]:
+        """Evaluate now; ``candidate=False`` (the untrained policy) records the row but never
+        becomes ``best_model.zip``: a residual net at its initialization is not a trained model."""
+        t_start = time.monotonic()
+        train_s = t_start - self._t0 - self._eval_s
         vec_norm = self.model.get_vec_normalize_env()
         frozen = copy.deepcopy(vec_norm) if vec_norm is not None else None
         if frozen is not None:
@@ -91,12 +116,16 @@ class SettlingEvalCallback(BaseCallback):
         policy = FrozenPolicy(self.model, frozen, self.policy_env_kwargs, "agent")
         records = evaluate(policy, self.scenarios, seeds=[self.seed])
         summary = summarize(records)[0]
-        returns = [ep["r"] for ep in self.model.ep_info_buffer] if self.model.ep_info_buffer else []
+        episodes = list(self.model.ep_info_buffer or [])
+        returns = [ep["r"] for ep in episodes]
         row = {
             "timesteps": int(self.num_timesteps),
-            "wall_s": time.monotonic() - self._t0,  # since this process started training
+            "wall_s": t_start - self._t0,  # since this process started training
+            "train_s": train_s,  # the same without the time spent in these evaluations
             "summary": summary,
             "train_return_mean": float(np.mean(returns)) if returns else None,
+            # per step: early in training only short episodes have ended, which biases the mean return
+            "train_return_per_step": float(np.mean([ep["r"] / ep["l"] for ep in episodes])) if episodes else None,
         }
         if len(self.suites) > 1:
             row["suites"] = {
@@ -110,11 +139,12 @@ class SettlingEvalCallback(BaseCallback):
         with (self.run_dir / EVAL_FILE).open("a") as fh:
             fh.write(json.dumps(row, default=float) + "\n")
         key = score_key(summary)
-        if self.best is None or key > self.best:
+        if candidate and (self.best is None or key > self.best):
             self.best = key
             atomic_write(self.run_dir / "best_model.zip", lambda tmp: self.model.save(tmp))
             if vec_norm is not None:
                 save_vecnormalize(vec_norm, self.run_dir / ("best_" + VECNORM_FILE))
+        self._eval_s += time.monotonic() - t_start
         if self.on_evaluation is not None:
             self.on_evaluation(row)
         if self.verbose:

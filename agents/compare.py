@@ -1,4 +1,4 @@
-"""Benchmark trained agents next to P-PI and P-PI-FFFO (``evaluate`` and ``compare`` commands)."""
+"""Benchmark trained agents next to P-PI, P-PI-FFFO and P-PI-FFFO-AG (``evaluate`` and ``compare`` commands)."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ from presliding_env.report import format_table, plot_settling_panels, write_json
 from .model_io import Agent, load_agent
 
 ZOO_DIR = Path(__file__).resolve().parent / "zoo"
-REFERENCE_CONTROLLERS = ("p-pi", "p-pi-fffo")
+REFERENCE_CONTROLLERS = ("p-pi", "p-pi-fffo", "p-pi-fffo-ag")
 
 
 def zoo_models() -> list[Path]:
@@ -56,7 +56,7 @@ def ratio_lines(summary: list[dict[str, Any]], reference: str = "p-pi-fffo") -> 
 
     lines = []
     for x in summary:
-        if x["controller"] in REFERENCE_CONTROLLERS:
+        if x["controller"] in ("p-pi", reference):
             continue
         med = ratio(x["median_settling_time_s"], ref["median_settling_time_s"])
         lines.append(

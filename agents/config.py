@@ -5,10 +5,11 @@ An env entry holds Zoo's keys (``n_timesteps``, ``n_envs``, ``policy``, ``normal
 Zoo's meaning: ``normalize`` is ``true`` (observations and rewards), ``false``, or a dict of
 VecNormalize arguments (the shipped configs: ``{norm_obs: true, norm_reward: false}``).  The
 top-level ``agents_run_settings`` section holds what only ``python -m agents train`` uses
-(``eval_freq``, ``eval_suites``, ``checkpoint_freq``, ``keep_checkpoints``, optional
-``max_episode_steps``; a sub-mapping named after an env id holds settings for that id only); Zoo
-never reads it.  ``--hyperparams key=value`` overrides any of them; values are parsed as YAML
-(``learning_rate=1e-3``, ``policy_kwargs={net_arch: [128, 128]}``).
+(``eval_freq``, ``eval_suites``, ``eval_at_start``, ``eval_at_minutes``, ``max_train_minutes``,
+``checkpoint_freq``, ``keep_checkpoints``, optional ``max_episode_steps``; a sub-mapping named
+after an env id holds settings for that id only); Zoo never reads it.  ``--hyperparams
+key=value`` overrides any of them; values are parsed as YAML (``learning_rate=1e-3``,
+``policy_kwargs={net_arch: [128, 128]}``).
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from typing import Any
 import yaml
 
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
-ALGOS = ("sac", "td3", "ppo", "tqc")
+ALGOS = ("sac", "td3", "ppo", "tqc", "crossq")
 DEFAULT_ENV = "PreslidingAxis-v0"
 RUN_KEYS = (
     "n_timesteps",
@@ -33,6 +34,9 @@ RUN_KEYS = (
     "env_kwargs",
     "eval_freq",
     "eval_suites",
+    "eval_at_start",
+    "eval_at_minutes",
+    "max_train_minutes",
     "checkpoint_freq",
     "keep_checkpoints",
 )
@@ -46,13 +50,13 @@ class ConfigError(ValueError):
 
 
 def algo_class(algo: str) -> Any:
-    """The SB3 (or sb3-contrib for TQC) algorithm class of ``algo``."""
+    """The SB3 (or sb3-contrib for TQC and CrossQ) algorithm class of ``algo``."""
     if algo not in ALGOS:
         raise ConfigError(f"--algo {algo!r} is unknown; choose one of {', '.join(ALGOS)}")
-    if algo == "tqc":
-        from sb3_contrib import TQC
+    if algo in ("tqc", "crossq"):
+        import sb3_contrib
 
-        return TQC
+        return {"tqc": sb3_contrib.TQC, "crossq": sb3_contrib.CrossQ}[algo]
     import stable_baselines3 as sb3
 
     return {"sac": sb3.SAC, "td3": sb3.TD3, "ppo": sb3.PPO}[algo]
@@ -97,6 +101,11 @@ def load_config(algo: str, env_id: str, overrides: list[str] | None = None, env_
     run.setdefault("normalize", True)
     run.setdefault("eval_freq", 10_000)
     run.setdefault("eval_suites", ["settle"])
+    run.setdefault("eval_at_start", False)
+    if not isinstance(run["eval_at_start"], bool):
+        raise ConfigError(f"eval_at_start={run['eval_at_start']!r} must be true or false")
+    run["eval_at_minutes"] = minutes_list(run.get("eval_at_minutes", []))
+    run["max_train_minutes"] = max_minutes(run.get("max_train_minutes"))
     run.setdefault("checkpoint_freq", 10_000)
     run.setdefault("keep_checkpoints", 3)
     run.setdefault("max_episode_steps", None)
@@ -126,6 +135,27 @@ def eval_suites(value: Any) -> list[str]:
     if not isinstance(names, list) or not names or any(n not in SUITES for n in names):
         raise ConfigError(f"eval_suites={value!r} must be a non-empty list of {', '.join(SUITES)}")
     return list(dict.fromkeys(names))
+
+
+def _positive_minutes(value: Any) -> bool:
+    return not isinstance(value, bool) and isinstance(value, (int, float)) and 0 < value <= 1e6
+
+
+def minutes_list(value: Any) -> list[float]:
+    """``eval_at_minutes``: training times [min] at which to evaluate as well (see callbacks)."""
+    values = value if isinstance(value, list) else [value]
+    if not all(_positive_minutes(v) for v in values):
+        raise ConfigError(f"eval_at_minutes={value!r} must be a list of minutes in (0, 1e6], e.g. [5, 10, 20]")
+    return sorted(float(v) for v in values)
+
+
+def max_minutes(value: Any) -> float | None:
+    """``max_train_minutes`` (``--minutes``): stop training after this much training time."""
+    if value is None:
+        return None
+    if not _positive_minutes(value):
+        raise ConfigError(f"max_train_minutes={value!r} must be minutes in (0, 1e6] or null")
+    return float(value)
 
 
 def normalize_kwargs(value: Any) -> dict[str, Any] | bool:

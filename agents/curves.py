@@ -7,6 +7,7 @@ import math
 import warnings
 from collections import defaultdict
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -23,7 +24,7 @@ def read_evaluations(run_dir: Path) -> tuple[str, list[dict]]:
     return cfg["algo"], [json.loads(line) for line in log.read_text().splitlines() if line]
 
 
-def curves_by_algo(runs: list[Path]) -> dict[str, dict[str, np.ndarray]]:
+def curves_by_algo(runs: list[Path]) -> dict[str, dict[str, Any]]:
     """Per algo: steps (common grid), median settling ms and train return, each (seeds, steps)."""
     grouped: dict[str, list[list[dict]]] = defaultdict(list)
     for r in runs:
@@ -35,8 +36,15 @@ def curves_by_algo(runs: list[Path]) -> dict[str, dict[str, np.ndarray]]:
         steps = np.array([per_seed[0][i]["timesteps"] for i in range(n)])
         settle = np.array([[_ms(rows[i]["summary"]["median_settling_time_s"]) for i in range(n)] for rows in per_seed])
         settled = np.array([[rows[i]["summary"]["fraction_settled"] for i in range(n)] for rows in per_seed])
-        ret = np.array([[rows[i]["train_return_mean"] or np.nan for i in range(n)] for rows in per_seed], float)
-        out[algo] = {"steps": steps, "median_settling_ms": settle, "fraction_settled": settled, "return": ret}
+        key = (
+            "train_return_per_step"
+            if all("train_return_per_step" in r for rows in per_seed for r in rows)
+            else "train_return_mean"
+        )
+        ret = np.array([[rows[i][key] or np.nan for i in range(n)] for rows in per_seed], float)
+        out[algo] = {"steps": steps, "median_settling_ms": settle, "fraction_settled": settled, "return": ret,
+                     "return_label": "mean training reward per step" if key == "train_return_per_step"
+                     else "mean training episode return"}  # fmt: skip
     return out
 
 
@@ -69,7 +77,7 @@ def plot_learning_curves(runs: list[Path], path: Path) -> None:
     panels = [
         ("median_settling_ms", "median settling time, training evaluation suites [ms]"),
         ("fraction_settled", "fraction of moves settled"),
-        ("return", "mean training episode return"),
+        ("return", next(iter(data.values()))["return_label"] if data else "mean training episode return"),
     ]
     for ax, (key, label) in zip(axes, panels, strict=True):
         for algo, d in data.items():
@@ -81,8 +89,10 @@ def plot_learning_curves(runs: list[Path], path: Path) -> None:
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
-    for c, style in (("p-pi", ":"), ("p-pi-fffo", "--")):  # the same evaluation suite, for scale
-        ref = summarize(evaluate(c, make_suite("settle", EVAL_SEED, "reduced")))[0]
+    suites = json.loads((Path(runs[0]) / "config.json").read_text())["run"].get("eval_suites", ["settle"])
+    scenarios = [sc for name in suites for sc in make_suite(name, EVAL_SEED, "reduced")]
+    for c, style in (("p-pi", ":"), ("p-pi-fffo", "--"), ("p-pi-fffo-ag", "-.")):  # the runs' evaluation suites
+        ref = summarize(evaluate(c, scenarios, seeds=[EVAL_SEED]))[0]
         axes[0].axhline(1e3 * ref["median_settling_time_s"], color="0.3", ls=style, lw=1, label=c.upper())
     axes[0].legend(fontsize=8)
     axes[0].set_yscale("log")

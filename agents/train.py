@@ -27,11 +27,11 @@ from pathlib import Path
 from typing import Any
 
 from .checkpoints import AtomicCheckpointCallback, Checkpoint, StopOnSignal, find_checkpoints, verify
-from .config import DEFAULT_ENV, ConfigError, algo_class, load_config
+from .config import DEFAULT_ENV, ConfigError, algo_class, load_config, max_minutes
 from .model_io import VECNORM_FILE, write_config
 from .safe_io import atomic_write, load_model, load_replay_buffer, restore_vecnormalize, save_vecnormalize
 
-OFF_POLICY = ("sac", "td3", "tqc")
+OFF_POLICY = ("sac", "td3", "tqc", "crossq")
 
 
 class TrainingInterrupted(Exception):
@@ -167,6 +167,7 @@ def train(
     out: Path,
     timesteps: int | None = None,
     seed: int | None = None,
+    minutes: float | None = None,
     n_envs: int | None = None,
     hyperparams: list[str] | None = None,
     env_kwargs: list[str] | None = None,
@@ -180,6 +181,7 @@ def train(
 
     ``on_evaluation(row)`` is called after every training evaluation (Ray Tune reports it).
 
+    ``minutes`` stops training after that much training time (evaluations excluded).
     ``algo``, ``env_id``, ``seed`` and ``n_envs`` default to "sac", ``PreslidingAxis-v0``, 0 and
     the config's; with ``resume`` they default to the run's and may not differ from it.
     """
@@ -199,6 +201,11 @@ def train(
             run["n_timesteps"] = timesteps
         if n_envs is not None:
             run["n_envs"] = n_envs
+    if minutes is not None:  # a budget, like --timesteps: allowed with --resume too
+        run["max_train_minutes"] = max_minutes(minutes)
+    run.setdefault("max_train_minutes", None)
+    run.setdefault("eval_at_minutes", [])
+    run.setdefault("eval_at_start", False)
     check_env_kwargs(env_id, run)
     cls = algo_class(algo)
     created = not out.exists()
@@ -279,6 +286,9 @@ def _train(
                 size=eval_suite_size,
                 verbose=verbose,
                 on_evaluation=on_evaluation,
+                evaluate_at_start=run["eval_at_start"] and start == 0,
+                eval_at_minutes=run["eval_at_minutes"],
+                max_train_minutes=run["max_train_minutes"],
             ),
             stopper,
         ]

@@ -132,3 +132,23 @@ def test_sac_learns_to_beat_ppi_in_40k_steps(tmp_path):
     ppi = summarize(evaluate("p-pi", "settle", size="reduced"))[0]
     assert ours["fraction_settled"] >= 0.95
     assert ours["median_settling_time_s"] < 0.5 * ppi["median_settling_time_s"]
+
+
+def test_a_training_time_budget_stops_the_run_and_evaluates_at_its_marks(tmp_path):
+    """--minutes stops on training time (evaluations excluded); eval_at_minutes adds evaluations
+    at those training times; eval_at_start records the untrained policy (the base's level)."""
+    out = tmp_path / "timed"
+    hp = ["n_steps=16", "batch_size=64", "n_epochs=1", "eval_freq=1000000000", "checkpoint_freq=1000000000",
+          "policy_kwargs={net_arch: [8, 8]}", "eval_at_start=true", "eval_at_minutes=[0.02]"]  # fmt: skip
+    train("ppo", "PreslidingAxis-v0", out, timesteps=10**9, minutes=0.05, n_envs=4, hyperparams=hp,
+          env_kwargs=TINY_ENV, progress_bar=False)  # fmt: skip
+    rows = [json.loads(x) for x in (out / "evaluations.jsonl").read_text().splitlines()]
+    assert [r["timesteps"] > 0 for r in rows] == [False, True, True]
+    marks = [r["train_s"] for r in rows[1:]]
+    assert 1.2 <= marks[0] < 3.0 <= marks[1] < 10.0  # 0.02 min, then the 0.05 min budget
+    assert all(r["wall_s"] >= r["train_s"] for r in rows)  # wall time also counts the evaluations
+    assert load_agent(out, prefer_best=False).model.num_timesteps < 10**9
+    with pytest.raises(ConfigError, match="eval_at_minutes"):
+        load_config("ppo", "PreslidingAxis-v0", ["eval_at_minutes=[0]"])
+    with pytest.raises(ConfigError, match="max_train_minutes"):
+        train("ppo", "PreslidingAxis-v0", tmp_path / "bad", minutes=-1.0)

@@ -33,3 +33,27 @@ def test_shipped_model_matches_its_recorded_evaluation(model_dir):
             else:
                 assert abs(r["settling_time_s"] - want["settling_time_s"]) <= 1e-3, (suite, name)  # 2 samples
             assert abs(r["overshoot_mm"] - want["overshoot_mm"]) <= 2e-4, (suite, name)
+
+
+@pytest.mark.parametrize("model_dir", zoo_models(), ids=lambda p: p.name)
+def test_shipped_train_command_still_reproduces_the_run_settings(model_dir):
+    """train_command.txt names only the differences to agents/configs/<algo>.yml: after a
+    config edit it must still give the shipped run's hyperparameters and env kwargs."""
+    import shlex
+
+    from agents.__main__ import build_parser
+    from agents.config import load_config
+
+    cfg = json.loads((model_dir / "config.json").read_text())
+    line = (model_dir / "train_command.txt").read_text().splitlines()[0]
+    argv = shlex.split(line)[3:]  # drop "python -m agents"
+    args = build_parser().parse_args(argv)
+    run, hp = load_config(args.algo, args.env, args.hyperparams, args.env_kwargs)
+    assert (args.algo, args.env, args.seed) == (cfg["algo"], cfg["env_id"], cfg["seed"])
+    assert args.timesteps == cfg["run"]["n_timesteps"]
+    assert (args.n_envs or run["n_envs"]) == cfg["run"]["n_envs"]
+    assert run["env_kwargs"] == cfg["run"]["env_kwargs"]
+    saved = dict(cfg["hyperparams"])
+    if "policy_kwargs" in saved:  # runs of release 1 saved SB3's in-place use_sde=False
+        saved["policy_kwargs"] = {k: v for k, v in saved["policy_kwargs"].items() if (k, v) != ("use_sde", False)}
+    assert hp == saved

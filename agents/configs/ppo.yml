@@ -27,22 +27,26 @@ agents_run_settings:  # python -m agents train only (RL Zoo reads just the env e
   eval_freq: 20000
   checkpoint_freq: 20000
   keep_checkpoints: 3
-  PreslidingAxisDuty-v0:  # per env id: evaluate on settle + duty, rarely (PPO runs ~1e5 steps/s)
+  PreslidingAxisDuty-v0:  # per env id: evaluate on settle + duty, rarely (PPO runs ~2e4-1e5 steps/s)
     eval_freq: 1000000
     eval_suites: [settle, duty]
+    eval_at_start: true  # the untrained residual: the base controller's level
     checkpoint_freq: 2000000
 
 # The fast recipe: massively parallel PPO on the native vector env, trained on whole duty
-# cycles (every stop scored) as a residual on top of the P-PI-FFFO, with the overshoot
-# penalty on.  python -m agents train --algo ppo --env PreslidingAxisDuty-v0
+# cycles (every stop scored) as a residual on top of the P-PI-FFFO-AG (the FFFO with the
+# approach gain), with the overshoot penalty on.
+#   python -m agents train --algo ppo --env PreslidingAxisDuty-v0
+# The earlier recipe (ppo-duty, no longer shipped) was the same on the plain FFFO with w_overshoot 2:
+#   --env-kwargs base_controller=p-pi-fffo w_overshoot=2.0
 PreslidingAxisDuty-v0:
   n_timesteps: 4000000
   n_envs: 1024
   normalize: {norm_obs: true, norm_reward: false}
   env_kwargs:
-    base_controller: p-pi-fffo
+    base_controller: p-pi-fffo-ag
     randomize: mild
-    w_overshoot: 2.0
+    w_overshoot: 5.0
   policy: MlpPolicy
   learning_rate: 1.0e-4
   n_steps: 64

@@ -24,7 +24,20 @@ PreslidingAxis-v0: &tqc_residual
 PreslidingAxisFFFO-v0:
   <<: *tqc_residual
 
+# On duty cycles as a residual on the P-PI-FFFO-AG, like the PPO recipe (ppo.yml); used for
+# the equal-wall-time comparison (docs/agents.md).
+PreslidingAxisDuty-v0:
+  <<: *tqc_residual
+  n_timesteps: 2000000
+  env_kwargs:
+    base_controller: p-pi-fffo-ag
+    randomize: mild
+    w_overshoot: 5.0
+
 agents_run_settings:  # python -m agents train only (RL Zoo reads just the env entries)
   eval_freq: 20000
   checkpoint_freq: 20000
   keep_checkpoints: 3
+  PreslidingAxisDuty-v0:
+    eval_suites: [settle, duty]
+    eval_at_start: true
