@@ -90,16 +90,16 @@ class SettlingEvalCallback(BaseCallback):
             # finished (killed in between): do it now, so the curve has no hole
             self.run_evaluation()
 
-    def train_s(self) -> float:
+    def train_s(self, now: float | None = None) -> float:
         """Seconds of training since this process started it, evaluations excluded."""
-        return time.monotonic() - self._t0 - self._eval_s
+        return (time.monotonic() if now is None else now) - self._t0 - self._eval_s
 
     def _on_step(self) -> bool:
         if self.num_timesteps >= self._next:
             self._next += self.eval_freq
             self.run_evaluation()
-        elif self._marks and self.train_s() >= self._marks[0]:
-            self._marks = [m for m in self._marks if m > self.train_s()]
+        elif self._marks and (t := self.train_s()) >= self._marks[0]:
+            self._marks = [m for m in self._marks if m > t]
             self.run_evaluation()
         return self.max_train_s is None or self.train_s() < self.max_train_s
 
@@ -107,7 +107,7 @@ class SettlingEvalCallback(BaseCallback):
         """Evaluate now; ``candidate=False`` (the untrained policy) records the row but never
         becomes ``best_model.zip``: a residual net at its initialization is not a trained model."""
         t_start = time.monotonic()
-        train_s = t_start - self._t0 - self._eval_s
+        train_s = self.train_s(t_start)
         vec_norm = self.model.get_vec_normalize_env()
         frozen = copy.deepcopy(vec_norm) if vec_norm is not None else None
         if frozen is not None:

@@ -203,7 +203,7 @@ def train(
             run["n_envs"] = n_envs
     if minutes is not None:  # a budget, like --timesteps: allowed with --resume too
         run["max_train_minutes"] = max_minutes(minutes)
-    run.setdefault("max_train_minutes", None)
+    run.setdefault("max_train_minutes", None)  # runs saved before these settings existed
     run.setdefault("eval_at_minutes", [])
     run.setdefault("eval_at_start", False)
     check_env_kwargs(env_id, run)

@@ -6,8 +6,8 @@ Each run was trained with ``python -m agents train ... --minutes 20 --hyperparam
 'eval_at_minutes=[5, 10, 20]'``, so its ``evaluations.jsonl`` holds the training evaluation
 (reduced settle + duty suites, seed 1000) at those training times (evaluations excluded).
 For every run and time mark this prints the last evaluation at or before the mark: steps,
-median / p90 settling time, overshoot and the ratio to the P-PI-FFFO and P-PI-FFFO-AG,
-which it evaluates on the same suites in this run, and whether the issue's targets hold
+median / p90 settling time, overshoot and the median's ratio to the P-PI-FFFO's; it
+evaluates the P-PI-FFFO and P-PI-FFFO-AG on the same suites in this run; and whether the issue's targets hold
 (median ≤ 0.7×, p90 ≤ 1.0×, settled ≥, median overshoot ≤ FFFO's + 1 µm, on both suites).
 The runs should be trained one at a time on an otherwise idle machine.
 """
@@ -18,10 +18,10 @@ import argparse
 import json
 from pathlib import Path
 
+from agents.callbacks import EVAL_FILE, EVAL_SEED
 from presliding_env.benchmark import evaluate, make_suite, summarize
 
 SUITES = ("settle", "duty")
-EVAL_SEED = 1000
 
 
 def references() -> dict[str, dict[str, dict]]:
@@ -63,7 +63,7 @@ def main() -> None:
         verdict = "met" if ok else "not met"
         print(f"| {name} (no training) | – | – | {cell(r['settle'])} | {cell(r['duty'])} | {ratio} | {verdict} |")
     for run in args.runs:
-        rows = [json.loads(x) for x in (run / "evaluations.jsonl").read_text().splitlines() if x]
+        rows = [json.loads(x) for x in (run / EVAL_FILE).read_text().splitlines() if x]
         algo = json.loads((run / "config.json").read_text())["algo"]
         shown: set[int] = set()
         for m in args.minutes:
