@@ -17,7 +17,7 @@ os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 from presliding_env.benchmark import SUITES
 from presliding_env.cli_args import name_list, parse_seeds
 
-from .config import ALGOS, DEFAULT_ENV, MAX_STEPS, ConfigError
+from .config import ALGOS, DEFAULT_ENV, MAX_STEPS, ConfigError, max_minutes
 
 parse_suites = name_list(SUITES, "suite(s)")
 parse_algos = name_list(ALGOS, "algo(s)")
@@ -34,15 +34,17 @@ def positive_int(text: str) -> int:
     return int(f)
 
 
-def positive_float(text: str) -> float:
-    """A number in (0, 1e6] ('inf', 'nan', '0', 'abc' are errors)."""
+def minutes_arg(text: str) -> float:
+    """--minutes: a number of minutes, checked like the run setting ``max_train_minutes``."""
     try:
-        f = float(text)
+        minutes = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not (0 < f <= 1e6):
-        raise argparse.ArgumentTypeError(f"{text!r} must be a number in (0, 1e6]")
-    return f
+    try:
+        max_minutes(minutes)
+    except ConfigError as exc:
+        raise argparse.ArgumentTypeError(f"{text!r}: {exc}") from None
+    return minutes
 
 
 def _threads(n: int | None) -> None:
@@ -203,7 +205,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     t.add_argument("--timesteps", type=positive_int, help="total env steps (default: config n_timesteps)")
     t.add_argument(
-        "--minutes", type=positive_float,
+        "--minutes", type=minutes_arg,
         help="stop after this much training time (evaluations excluded), evaluating there; with "
         "--hyperparams 'eval_at_minutes=[5, 10]' it evaluates at those times too",
     )  # fmt: skip
