@@ -333,15 +333,17 @@ class PPIFFFO(Controller):
 
 @dataclass(frozen=True)
 class PPIFFFOAG(PPIFFFO):
-    """P-PI-FFFO with the approach gain on (``approach_kv`` 0.01 Nm/(mm/s), ``approach_c``
-    500 1/s, ``approach_limit_nm`` 0.2 Nm; see :class:`Controller`).  The values were chosen on
-    the training evaluation's scenario draw (seed 1000), never on the benchmark's, from a scan
-    of kv ∈ {0.005, 0.0075, 0.01} × c ∈ {300, 400, 500} (docs/benchmark.md): c = 300 overshoots
-    least, c = 500 settles fastest.  It is the base of the shipped ``ppo-duty-ag`` agent."""
+    """P-PI-FFFO with the approach gain on (``approach_kv`` 0.0175 Nm/(mm/s), ``approach_c``
+    400 1/s, ``approach_limit_nm`` 0.2 Nm; see :class:`Controller`).  The values were chosen on
+    training-evaluation draws (reduced suites, seeds 1000–1004), never on the benchmark's, from
+    a scan of kv ∈ {0.0125 … 0.025} × c ∈ {350 … 500} (docs/benchmark.md): of the settings that
+    settle ``settle`` in ≤ 0.67× the FFFO's median, the one whose worst suite (settle, duty,
+    robust) overshoots least above the FFFO's.  It is the base of the shipped ``ppo-duty-ag``
+    agent."""
 
     name: ClassVar[str] = "p-pi-fffo-ag"
-    approach_kv: float = 0.01
-    approach_c: float = 500.0
+    approach_kv: float = 0.0175
+    approach_c: float = 400.0
 
 
 CONTROLLERS: dict[str, type[Controller]] = {c.name: c for c in (PPI, PIPI, PPIFFFO, PPIFFFOAG, NoController)}

@@ -23,9 +23,10 @@ def test_metrics_on_synthetic_signals():
 
 
 def test_the_approach_gain_shortens_the_fffo_approach_on_single_moves_and_duty_cycles():
-    """P-PI-FFFO-AG against P-PI-FFFO on the training evaluation's draw (seed 1000, where its
-    gains were chosen; docs/benchmark.md): measured 17.5 vs 28.5 ms (settle) and 13.0 vs 26.0 ms
-    (duty) median, every move and stop settled."""
+    """P-PI-FFFO-AG against P-PI-FFFO on the training evaluation's draw (seed 1000, one of the
+    draws its gains were chosen on; docs/benchmark.md): measured 18.8 vs 28.5 ms (settle) and
+    13.8 vs 26.0 ms (duty) median, overshoot 1.4 vs 2.7 and 1.1 vs 1.4 µm, every move and stop
+    settled."""
     for suite in ("settle", "duty"):
         scenarios = make_suite(suite, 1000, "reduced")
         records = evaluate("p-pi-fffo", scenarios, seeds=[1000]) + evaluate("p-pi-fffo-ag", scenarios, seeds=[1000])
@@ -34,6 +35,7 @@ def test_the_approach_gain_shortens_the_fffo_approach_on_single_moves_and_duty_c
         assert ag["fraction_settled"] == fffo["fraction_settled"] == 1.0, suite
         assert ag["median_settling_time_s"] <= 0.7 * fffo["median_settling_time_s"], suite
         assert ag["p90_settling_time_s"] <= fffo["p90_settling_time_s"], suite
+        assert ag["median_overshoot_mm"] <= fffo["median_overshoot_mm"] + 0.001, suite
 
 
 def test_orderings_on_reduced_suite():

@@ -62,7 +62,7 @@ def test_approach_gain_acts_only_while_the_reference_holds_and_saturates():
     u_base, u_ag = base.step(0.5, 0.0, 0.0), ag.step(0.5, 0.0, 0.0)  # the reference moved: off again
     assert u_ag == pytest.approx(u_base)
     preset = pe.make_controller("p-pi-fffo-ag")
-    assert isinstance(preset, pe.PPIFFFO) and (preset.approach_kv, preset.approach_c) == (0.01, 500.0)
+    assert isinstance(preset, pe.PPIFFFO) and (preset.approach_kv, preset.approach_c) == (0.0175, 400.0)
     assert pe.PPIFFFO().approach_kv == 0.0  # off unless asked for
     tuned = pe.make_controller({"controller": "p-pi-fffo-ag", "approach_c": 300.0})
     assert tuned == pe.PPIFFFOAG(approach_c=300.0)
