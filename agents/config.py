@@ -35,6 +35,7 @@ RUN_KEYS = (
     "eval_freq",
     "eval_suites",
     "eval_at_start",
+    "zero_init_action",
     "eval_at_minutes",
     "max_train_minutes",
     "checkpoint_freq",
@@ -104,6 +105,9 @@ def load_config(algo: str, env_id: str, overrides: list[str] | None = None, env_
     run.setdefault("eval_at_start", False)
     if not isinstance(run["eval_at_start"], bool):
         raise ConfigError(f"eval_at_start={run['eval_at_start']!r} must be true or false")
+    run.setdefault("zero_init_action", False)
+    if not isinstance(run["zero_init_action"], bool):
+        raise ConfigError(f"zero_init_action={run['zero_init_action']!r} must be true or false")
     run["eval_at_minutes"] = minutes_list(run.get("eval_at_minutes", []))
     run["max_train_minutes"] = max_minutes(run.get("max_train_minutes"))
     run.setdefault("checkpoint_freq", 10_000)

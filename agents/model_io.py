@@ -30,6 +30,7 @@ POLICY_ENV_KEYS = (
     "base_controller",
     "max_residual_nm",
     "privileged",
+    "symlog_obs",
     "friction",
     "backlash_mm",
     "noise_std_mm",

@@ -206,6 +206,7 @@ def train(
     run.setdefault("max_train_minutes", None)  # runs saved before these settings existed
     run.setdefault("eval_at_minutes", [])
     run.setdefault("eval_at_start", False)
+    run.setdefault("zero_init_action", False)
     check_env_kwargs(env_id, run)
     cls = algo_class(algo)
     created = not out.exists()
@@ -231,6 +232,28 @@ def train(
         if created and not find_checkpoints(out):
             shutil.rmtree(out, ignore_errors=True)
         raise
+
+
+def zero_action_head(model: Any) -> None:
+    """Zero the last layer of the policy's action mean, so the untrained residual is exactly 0
+    and the first evaluation is the base controller's (``zero_init_action``).  Gradients still
+    reach that layer through its inputs, so it learns from the first update."""
+    import torch
+
+    policy = model.policy
+    head = getattr(policy, "action_net", None)  # PPO, A2C
+    if head is None:
+        actor = getattr(policy, "actor", None)
+        head = getattr(actor, "mu", None)  # SAC, TQC, CrossQ: Linear; TD3: Sequential(..., Linear, Tanh)
+    if isinstance(head, torch.nn.Sequential):
+        head = [m for m in head if isinstance(m, torch.nn.Linear)][-1]
+    if not isinstance(head, torch.nn.Linear):
+        raise ValueError(f"zero_init_action: no action head found in {type(policy).__name__}")
+    with torch.no_grad():
+        head.weight.zero_()
+        head.bias.zero_()
+    if getattr(model, "actor_target", None) is not None:  # TD3's target starts as the actor
+        model.actor_target.load_state_dict(model.actor.state_dict())
 
 
 def _train(
@@ -267,6 +290,8 @@ def _train(
             env=env, seed=seed, device="cpu", tensorboard_log=str(out / "tb"), verbose=verbose,
             **_materialize(algo_kwargs),
         )  # fmt: skip
+        if run["zero_init_action"]:
+            zero_action_head(model)
     info = {"algo": algo, "env_id": env_id, "seed": seed, "run": run, "hyperparams": algo_kwargs}
     info.update(normalize=normalizes_observations(run), env_kwargs=run["env_kwargs"], name=out.name)
     write_config(out, info)

@@ -136,14 +136,20 @@ def test_sac_learns_to_beat_ppi_in_40k_steps(tmp_path):
 
 def test_a_training_time_budget_stops_the_run_and_evaluates_at_its_marks(tmp_path):
     """--minutes stops on training time (evaluations excluded); eval_at_minutes adds evaluations
-    at those training times; eval_at_start records the untrained policy (the base's level)."""
+    at those training times; eval_at_start records the untrained policy, which with
+    zero_init_action is exactly the base controller."""
     out = tmp_path / "timed"
     hp = ["n_steps=16", "batch_size=64", "n_epochs=1", "eval_freq=1000000000", "checkpoint_freq=1000000000",
-          "policy_kwargs={net_arch: [8, 8]}", "eval_at_start=true", "eval_at_minutes=[0.02]"]  # fmt: skip
+          "policy_kwargs={net_arch: [8, 8]}", "eval_at_start=true", "eval_at_minutes=[0.02]",
+          "zero_init_action=true"]  # fmt: skip
     train("ppo", "PreslidingAxis-v0", out, timesteps=10**9, minutes=0.05, n_envs=4, hyperparams=hp,
           env_kwargs=TINY_ENV, progress_bar=False)  # fmt: skip
     rows = [json.loads(x) for x in (out / "evaluations.jsonl").read_text().splitlines()]
     assert [r["timesteps"] > 0 for r in rows] == [False, True, True]
+    base = summarize(evaluate("p-pi", "settle", seeds=[1000], size="reduced"))[0]
+    assert {k: rows[0]["summary"][k] for k in base if k != "controller"} == {
+        k: v for k, v in base.items() if k != "controller"
+    }  # the zeroed action head: residual 0, the base's trajectories
     marks = [r["train_s"] for r in rows[1:]]
     assert 1.2 <= marks[0] < 3.0 <= marks[1] < 10.0  # 0.02 min, then the 0.05 min budget
     assert all(r["wall_s"] >= r["train_s"] for r in rows)  # wall time also counts the evaluations
@@ -152,3 +158,20 @@ def test_a_training_time_budget_stops_the_run_and_evaluates_at_its_marks(tmp_pat
         load_config("ppo", "PreslidingAxis-v0", ["eval_at_minutes=[0]"])
     with pytest.raises(ConfigError, match="max_train_minutes"):
         train("ppo", "PreslidingAxis-v0", tmp_path / "bad", minutes=-1.0)
+    with pytest.raises(ConfigError, match="zero_init_action"):
+        load_config("ppo", "PreslidingAxis-v0", ["zero_init_action=yes"])
+
+
+@pytest.mark.parametrize("algo", ["sac", "td3", "ppo"])
+def test_zero_init_action_makes_the_untrained_residual_exactly_zero(algo):
+    from agents.config import algo_class
+    from agents.train import zero_action_head
+    from presliding_env.sb3 import SB3VecEnv
+
+    env = SB3VecEnv("PreslidingAxis-v0", n_envs=2, hold_s=0.05)
+    model = algo_class(algo)("MlpPolicy", env, policy_kwargs={"net_arch": [8, 8]}, seed=0, device="cpu")
+    obs = env.reset()
+    assert np.any(model.predict(obs, deterministic=True)[0] != 0.0)
+    zero_action_head(model)
+    np.testing.assert_array_equal(model.predict(obs, deterministic=True)[0], 0.0)
+    env.close()

@@ -169,7 +169,7 @@ def test_observation_spec_is_the_one_source():
     from presliding_env.envs import observation as O
     from presliding_env.envs.axis_env import OBS_NAMES, PRIVILEGED_NAMES, PreslidingAxisEnv
 
-    assert OBS_NAMES == tuple(e.name for e in O.OBSERVATION if not e.privileged)
+    assert OBS_NAMES == tuple(e.name for e in O.OBSERVATION if not (e.privileged or e.symlog))
     assert PRIVILEGED_NAMES == tuple(e.name for e in O.OBSERVATION if e.privileged)
     table = O.observation_table()
     doc = "\n".join(line.strip() for line in (PreslidingAxisEnv.__doc__ or "").splitlines())
@@ -185,6 +185,34 @@ def test_observation_spec_is_the_one_source():
     x_hat = e.state[presliding_env.layout.X_MEAS]
     assert obs[0] == np.float32((e.x_ref[k] - x_hat) / O.SCALE["error_scaled"])
     assert obs[7] == np.float32(e.state[presliding_env.layout.FRICTION_NM] / O.SCALE["friction_scaled"])
+
+
+@pytest.mark.parametrize("privileged", [False, True])
+def test_symlog_observations_resolve_microns_and_come_last(privileged):
+    """``symlog_obs`` appends sign·log10(1 + |e|/1 µm) and sign·log10(1 + |v̂|/(1 mm/s)) after
+    the other entries; the rest of the observation is unchanged."""
+    from presliding_env.envs import observation as O
+
+    plain = gym.make("PreslidingAxis-v0", privileged=privileged)
+    env = gym.make("PreslidingAxis-v0", privileged=privileged, symlog_obs=True)
+    n = plain.observation_space.shape[0]
+    assert env.observation_space.shape == (n + 2,)
+    opts = {"distance_mm": -0.3, "approach_mm": 0.0, "start_mm": 200.0}
+    plain.reset(seed=3, options=opts)
+    env.reset(seed=3, options=opts)
+    seen = []
+    for _ in range(200):
+        o_plain, *_ = plain.step(np.zeros(1, np.float32))
+        obs, *_ = env.step(np.zeros(1, np.float32))
+        np.testing.assert_array_equal(obs[:n], o_plain)
+        e_mm = float(obs[0]) * O.SCALE["error_scaled"]
+        v = float(obs[1]) * O.SCALE["velocity_scaled"]
+        assert obs[n] == pytest.approx(np.sign(e_mm) * np.log10(1 + abs(e_mm) / 0.001), abs=1e-5)
+        assert obs[n + 1] == pytest.approx(np.sign(v) * np.log10(1 + abs(v) / 1.0), abs=1e-5)
+        seen.append(obs[n])
+    assert min(seen) < -1.0  # a 0.3 mm move in the negative direction: the error reads negative
+    with pytest.raises(ValueError, match="symlog_obs"):
+        gym.make("PreslidingAxis-v0", symlog_obs="yes")
 
 
 @pytest.mark.parametrize("distance", [350.0, -349.0])

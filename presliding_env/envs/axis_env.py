@@ -18,7 +18,7 @@ from ..params import AxisParams, SensorParams, build_params
 from ..references import Reference, paper_profile, settling_move
 from .episode import Episode, step_info
 from .kernels import EP_K, env_step, new_episode_array
-from .observation import OBS_LIMIT, OBS_NAMES, PRIVILEGED_NAMES, observation_table
+from .observation import OBS_LIMIT, OBS_NAMES, PRIVILEGED_NAMES, SYMLOG_NAMES, observation_table
 
 RESET_OPTIONS = ("distance_mm", "start_mm", "approach_mm", "params", "scenario")
 
@@ -38,8 +38,9 @@ class PreslidingAxisEnv(gym.Env):
         ``info["clipped_actions"]``; NaN/inf raises ValueError.
 
         ## Observation Space
-        ``Box(-10, 10, (7,), float32)`` (10 with ``privileged=True``, entries marked *), all
-        clipped to ±10 (:data:`presliding_env.envs.observation.OBSERVATION`):
+        ``Box(-10, 10, (7,), float32)`` (+3 with ``privileged=True``, entries marked *; +2 with
+        ``symlog_obs=True``, entries marked †, after the privileged ones), all clipped to ±10
+        (:data:`presliding_env.envs.observation.OBSERVATION`):
 
     {observation_table}
 
@@ -70,8 +71,10 @@ class PreslidingAxisEnv(gym.Env):
         ``base_controller`` ("p-pi", "pi-pi", "p-pi-fffo", "p-pi-fffo-ag", "none"), ``friction`` (name, params or
         dict), ``backlash_mm``, ``max_residual_nm`` (0, 1.9], ``task`` ("settle", "profile", "duty"),
         ``randomize`` (None, "mild", "wide" or a dict, see :mod:`presliding_env.envs.randomize`),
-        ``privileged`` (bool), ``w_action``, ``w_rate``, ``w_overshoot`` (≥ 0), ``noise_std_mm``, ``quantize``,
-        ``hold_s`` (settle window after the move), ``max_distance_mm``, ``render_mode``.
+        ``privileged`` (bool), ``symlog_obs`` (bool: append the error and the velocity
+        log-scaled, so a policy resolves microns near the target), ``w_action``, ``w_rate``,
+        ``w_overshoot`` (≥ 0), ``noise_std_mm``, ``quantize``, ``hold_s``
+        (settle window after the move), ``max_distance_mm``, ``render_mode``.
 
         ## Version History
         * v0: initial version.
@@ -88,6 +91,7 @@ class PreslidingAxisEnv(gym.Env):
         task: str = "settle",
         randomize: Any = None,
         privileged: bool = False,
+        symlog_obs: bool = False,
         w_action: float = 0.05,
         w_rate: float = 0.05,
         w_overshoot: float = 0.0,
@@ -108,6 +112,7 @@ class PreslidingAxisEnv(gym.Env):
         self.task = check_choice("PreslidingAxisEnv", "task", task, ("settle", "profile", "duty"))
         self.randomizer = make_randomizer(randomize, self.friction, self.axis)
         self.privileged = check_bool("PreslidingAxisEnv", "privileged", privileged)
+        self.symlog_obs = check_bool("PreslidingAxisEnv", "symlog_obs", symlog_obs)
         self.w_action = check_range("PreslidingAxisEnv", "w_action", w_action, 0.0, 100.0)
         self.w_rate = check_range("PreslidingAxisEnv", "w_rate", w_rate, 0.0, 100.0)
         self.w_overshoot = check_range("PreslidingAxisEnv", "w_overshoot", w_overshoot, 0.0, 100.0)
@@ -121,6 +126,8 @@ class PreslidingAxisEnv(gym.Env):
         self.render_mode = render_mode
         self.torque_scale = self.axis.torque_limit_nm if self.controller.name == "none" else self.max_residual_nm
         self.n_obs = len(OBS_NAMES) + (len(PRIVILEGED_NAMES) if self.privileged else 0)
+        self.symlog_at = self.n_obs if self.symlog_obs else 0
+        self.n_obs += len(SYMLOG_NAMES) if self.symlog_obs else 0
         self.observation_space = spaces.Box(-OBS_LIMIT, OBS_LIMIT, (self.n_obs,), np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
         self._begin_episode(
@@ -165,7 +172,9 @@ class PreslidingAxisEnv(gym.Env):
         return self.episode.obs.astype(np.float32), self._info(-1)
 
     def _begin_episode(self, p: np.ndarray, ref: Reference, params_info: dict[str, Any] | None = None) -> None:
-        scalars = new_episode_array(self.torque_scale, self.w_action, self.w_rate, self.privileged, self.w_overshoot)
+        scalars = new_episode_array(
+            self.torque_scale, self.w_action, self.w_rate, self.privileged, self.w_overshoot, self.symlog_at
+        )
         self.episode = Episode.new(p, ref, self.np_random, self.n_obs, scalars, params_info)
         self._distance = float(self.episode.move.distance_mm)
         self._plant_params = p.copy()

@@ -39,6 +39,7 @@ SC_ERROR, SC_VEL, SC_REF_VEL, SC_REF_AHEAD = (
     SCALE["ref_velocity_scaled"],
     SCALE["ref_ahead_scaled"],
 )
+SC_ERROR_SYMLOG, SC_VEL_SYMLOG = SCALE["error_symlog"], SCALE["velocity_symlog"]
 SC_FRICTION, SC_PRESLIDING, SC_GAP = (
     SCALE["friction_scaled"],
     SCALE["presliding_state_scaled"],
@@ -54,7 +55,8 @@ EP_TORQUE_SCALE, EP_W_ACTION, EP_W_RATE, EP_PRIVILEGED = 5, 6, 7, 8
 EP_ERROR, EP_U, EP_R_ERROR, EP_R_ACTION, EP_R_RATE, EP_CLIPPED = 9, 10, 11, 12, 13, 14
 EP_W_OVERSHOOT, EP_DIRECTION, EP_R_OVERSHOOT = 15, 16, 17  # direction: sign of the last reference motion
 EP_TRACK_STOPS = 18  # 1.0: EP_END_STEP follows every stop of a multi-move reference (obs 6, is_success)
-N_EP = 19
+EP_SYMLOG_AT = 19  # index of the first log-scaled observation (0: none)
+N_EP = 20
 
 TERMINAL_STEP_COST_BASE = 2.0  # worst error term (−1) minus best (+1)
 TIME_SINCE_STOP_SCALE_S = SCALE["time_since_stop_scaled"]  # the observation saturates at 1 after this
@@ -77,6 +79,13 @@ def _clip(x: float) -> float:
 
 
 @kernel
+def symlog(x: float, scale: float) -> float:
+    """sign(x)·log10(1 + |x|/scale)."""
+    y = math.log10(1.0 + abs(x) / scale)
+    return y if x >= 0.0 else -y
+
+
+@kernel
 def write_obs(s, p, x_ref, v_ref, ep, out) -> None:
     """Observation of the current step into ``out`` (:data:`presliding_env.envs.observation.OBSERVATION`)."""
     k = int(ep[EP_K])
@@ -90,6 +99,10 @@ def write_obs(s, p, x_ref, v_ref, ep, out) -> None:
     out[I_BASE_TORQUE] = _clip(s[L.U_BASE] / p[L.U_MAX])
     out[I_PREV_ACTION] = _clip(ep[EP_PREV_ACTION])
     out[I_T_STOP] = min(t_stop, TIME_SINCE_STOP_SCALE_S) / TIME_SINCE_STOP_SCALE_S
+    j = int(ep[EP_SYMLOG_AT])
+    if j > 0:
+        out[j] = _clip(symlog(xr - x_hat, SC_ERROR_SYMLOG))
+        out[j + 1] = _clip(symlog(s[L.V_MEAS], SC_VEL_SYMLOG))
     if ep[EP_PRIVILEGED] != 0.0:
         out[I_FRICTION] = _clip(s[L.FRICTION_NM] / SC_FRICTION)
         out[I_PRESLIDING] = _clip(friction_presliding(s, p) / SC_PRESLIDING)
@@ -189,9 +202,16 @@ def vector_step_serial(
 
 
 def new_episode_array(
-    torque_scale: float, w_action: float, w_rate: float, privileged: bool, w_overshoot: float = 0.0
+    torque_scale: float,
+    w_action: float,
+    w_rate: float,
+    privileged: bool,
+    w_overshoot: float = 0.0,
+    symlog_at: int = 0,
 ) -> np.ndarray:
+    """A fresh ``ep`` array; ``symlog_at``: index of the log-scaled observations (0: none)."""
     ep = np.zeros(N_EP)
+    ep[EP_SYMLOG_AT] = symlog_at
     ep[EP_TORQUE_SCALE], ep[EP_W_ACTION], ep[EP_W_RATE] = torque_scale, w_action, w_rate
     ep[EP_W_OVERSHOOT] = w_overshoot
     ep[EP_PRIVILEGED] = 1.0 if privileged else 0.0

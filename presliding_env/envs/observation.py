@@ -3,7 +3,8 @@
 Everything that describes the observation — :data:`OBS_NAMES`, the scales the kernel
 :func:`presliding_env.envs.kernels.write_obs` divides by, the table in the env's docstring
 and the one in the README (held equal by a test) — comes from :data:`OBSERVATION`.
-Every entry is clipped to ±:data:`OBS_LIMIT`.
+Every entry is clipped to ±:data:`OBS_LIMIT`.  The order is the base entries, then the
+privileged ones (``privileged=True``), then the log-scaled ones (``symlog_obs=True``).
 """
 
 from __future__ import annotations
@@ -15,13 +16,16 @@ OBS_LIMIT = 10.0
 
 @dataclass(frozen=True)
 class ObsEntry:
-    """One observation: ``value = quantity / scale`` (``scale`` in ``unit``)."""
+    """One observation: ``value = quantity / scale`` (``scale`` in ``unit``); with ``symlog``,
+    ``value = sign(q)·log10(1 + |q|/scale)``, which resolves a micron near the target and still
+    spans the whole stroke."""
 
     name: str
     scale: float
     unit: str
     quantity: str
     privileged: bool = False
+    symlog: bool = False
 
 
 OBSERVATION: tuple[ObsEntry, ...] = (
@@ -46,17 +50,25 @@ OBSERVATION: tuple[ObsEntry, ...] = (
         privileged=True,
     ),
     ObsEntry("table_minus_motor_scaled", 0.01, "mm", "x_t − x_m: where the nut sits in the backlash", privileged=True),
+    ObsEntry("error_symlog", 0.001, "mm", "x_ref − x̂, log-scaled", symlog=True),
+    ObsEntry("velocity_symlog", 1.0, "mm/s", "v̂, log-scaled", symlog=True),
 )
 
-OBS_NAMES = tuple(e.name for e in OBSERVATION if not e.privileged)
+OBS_NAMES = tuple(e.name for e in OBSERVATION if not (e.privileged or e.symlog))
 PRIVILEGED_NAMES = tuple(e.name for e in OBSERVATION if e.privileged)
+SYMLOG_NAMES = tuple(e.name for e in OBSERVATION if e.symlog)
 SCALE = {e.name: e.scale for e in OBSERVATION}
 
 
 def observation_table() -> str:
-    """The Markdown table of the observation (env docstring, README): value = quantity / scale."""
+    """The Markdown table of the observation (env docstring, README): value = quantity / scale
+    (log-scaled rows, marked †: sign·log10(1 + |quantity| / scale))."""
     rows = ["| idx | name | quantity | divided by |", "|---|---|---|---|"]
     for i, e in enumerate(OBSERVATION):
         scale = "1" if e.unit == "–" else "the torque limit" if e.unit == "torque limit" else f"{e.scale:g} {e.unit}"
-        rows.append(f"| {i}{'*' if e.privileged else ''} | `{e.name}` | {e.quantity} | {scale} |")
+        idx = f"{i}{'*' if e.privileged else ''}"
+        if e.symlog:
+            scale = f"{scale}, then sign·log10(1 + abs)"
+            idx = f"{i - len(PRIVILEGED_NAMES)}† ({i} with *)"
+        rows.append(f"| {idx} | `{e.name}` | {e.quantity} | {scale} |")
     return "\n".join(rows)
