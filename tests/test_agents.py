@@ -159,7 +159,7 @@ def test_a_training_time_budget_stops_the_run_and_evaluates_at_its_marks(tmp_pat
     with pytest.raises(ConfigError, match="max_train_minutes"):
         train("ppo", "PreslidingAxis-v0", tmp_path / "bad", minutes=-1.0)
     with pytest.raises(ConfigError, match="zero_init_action"):
-        load_config("ppo", "PreslidingAxis-v0", ["zero_init_action=yes"])
+        load_config("ppo", "PreslidingAxis-v0", ["zero_init_action=3"])
 
 
 @pytest.mark.parametrize("algo", ["sac", "td3", "ppo"])
