@@ -31,24 +31,26 @@ agents_run_settings:  # python -m agents train only (RL Zoo reads just the env e
     eval_freq: 1000000
     eval_suites: [settle, duty]
     eval_at_start: true  # the untrained residual: the base controller's level
+    zero_init_action: true  # ... exactly (the action head starts at 0)
     checkpoint_freq: 2000000
 
 # The fast recipe: massively parallel PPO on the native vector env, trained on whole duty
 # cycles (every stop scored) as a residual on top of the P-PI-FFFO-AG (the FFFO with the
-# approach gain), with the overshoot penalty on.
+# approach gain), with the overshoot penalty on and the log-scaled error and velocity in the
+# observation (without them the policy did not learn in 8 M steps; docs/agents.md).
 #   python -m agents train --algo ppo --env PreslidingAxisDuty-v0
-# The earlier recipe (ppo-duty, no longer shipped) was the same on the plain FFFO with w_overshoot 2:
-#   --env-kwargs base_controller=p-pi-fffo w_overshoot=2.0
+# How it came about, and the earlier recipes: docs/agents.md.
 PreslidingAxisDuty-v0:
-  n_timesteps: 4000000
+  n_timesteps: 5000000
   n_envs: 1024
   normalize: {norm_obs: true, norm_reward: false}
   env_kwargs:
     base_controller: p-pi-fffo-ag
     randomize: mild
     w_overshoot: 5.0
+    symlog_obs: true
   policy: MlpPolicy
-  learning_rate: 1.0e-4
+  learning_rate: 3.0e-4
   n_steps: 64
   batch_size: 8192
   n_epochs: 5
@@ -58,4 +60,4 @@ PreslidingAxisDuty-v0:
   ent_coef: 0.0
   policy_kwargs:
     net_arch: [64, 64]
-    log_std_init: -2.5
+    log_std_init: -1.5
