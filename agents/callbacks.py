@@ -29,6 +29,20 @@ EVAL_FILE = "evaluations.jsonl"
 EVAL_SEED = 1000  # scenario draw of the training evaluation (the benchmark uses seed 0)
 
 
+def evaluate_suites(
+    policy: Any, suites: dict[str, list[Any]], seed: int
+) -> tuple[list[dict[str, Any]], dict[str, dict[str, Any]]]:
+    """All records and one summary per suite, each suite run on its own (as ``evaluate`` of
+    that suite alone: a multi-stop scenario gives one record per stop)."""
+    records: list[dict[str, Any]] = []
+    per_suite = {}
+    for name, scenarios in suites.items():
+        recs = evaluate(policy, scenarios, seeds=[seed])
+        per_suite[name] = summarize(recs)[0]
+        records += recs
+    return records, per_suite
+
+
 def score_key(summary: dict[str, Any]) -> tuple[float, float]:
     """Larger is better: fraction settled first, then a shorter median settling time."""
     t = summary["median_settling_time_s"]
@@ -63,7 +77,6 @@ class SettlingEvalCallback(BaseCallback):
         self.policy_env_kwargs = {k: v for k, v in env_kwargs.items() if k in POLICY_ENV_KEYS}
         self.eval_freq = eval_freq
         self.suites = {name: make_suite(name, seed, size) for name in suites}
-        self.scenarios = [sc for scenarios in self.suites.values() for sc in scenarios]
         self._t0 = time.monotonic()
         self.seed = seed
         self.best: tuple[float, float] | None = None
@@ -114,7 +127,7 @@ class SettlingEvalCallback(BaseCallback):
             frozen.venv = None  # type: ignore[assignment]
             frozen.training = False
         policy = FrozenPolicy(self.model, frozen, self.policy_env_kwargs, "agent")
-        records = evaluate(policy, self.scenarios, seeds=[self.seed])
+        records, per_suite = evaluate_suites(policy, self.suites, self.seed)
         summary = summarize(records)[0]
         episodes = list(self.model.ep_info_buffer or [])
         returns = [ep["r"] for ep in episodes]
@@ -128,10 +141,7 @@ class SettlingEvalCallback(BaseCallback):
             "train_return_per_step": float(np.mean([ep["r"] / ep["l"] for ep in episodes])) if episodes else None,
         }
         if len(self.suites) > 1:
-            row["suites"] = {
-                suite: summarize([r for r in records if r["scenario"] in {sc.name for sc in scs}])[0]
-                for suite, scs in self.suites.items()
-            }
+            row["suites"] = per_suite
         self.logger.record("eval/median_settling_ms", 1e3 * summary["median_settling_time_s"])
         self.logger.record("eval/p90_settling_ms", 1e3 * summary["p90_settling_time_s"])
         self.logger.record("eval/fraction_settled", summary["fraction_settled"])

@@ -175,3 +175,27 @@ def test_zero_init_action_makes_the_untrained_residual_exactly_zero(algo):
     zero_action_head(model)
     np.testing.assert_array_equal(model.predict(obs, deterministic=True)[0], 0.0)
     env.close()
+
+
+def test_the_training_evaluation_scores_every_stop_of_each_suite():
+    """Per-suite summaries count every stop of a multi-move duty cycle (records are named
+    "<scenario>/move<j>@<target>"), and a zero residual scores exactly its base controller."""
+    from agents.callbacks import EVAL_SEED, evaluate_suites
+    from presliding_env.benchmark import make_suite
+
+    class ZeroResidual:
+        env_kwargs = {"base_controller": "p-pi-fffo-ag"}
+
+        def predict(self, obs, state=None, episode_start=None, deterministic=True):
+            return np.zeros((obs.shape[0], 1), np.float32), state
+
+    suites = {name: make_suite(name, EVAL_SEED, "reduced")[:6] for name in ("settle", "duty")}
+    records, per_suite = evaluate_suites(ZeroResidual(), suites, EVAL_SEED)
+    base = {name: summarize(evaluate("p-pi-fffo-ag", scs, seeds=[EVAL_SEED]))[0] for name, scs in suites.items()}
+    n_stops = sum(len(sc.reference.measured) for sc in suites["duty"])
+    assert n_stops > len(suites["duty"])  # multi-stop cycles among them
+    assert per_suite["duty"]["moves"] == n_stops and len(records) == n_stops + 6
+    for name in suites:
+        assert {k: v for k, v in per_suite[name].items() if k != "controller"} == {
+            k: v for k, v in base[name].items() if k != "controller"
+        }, name

@@ -53,6 +53,8 @@ def test_shipped_train_command_still_reproduces_the_run_settings(model_dir):
     assert args.timesteps == cfg["run"]["n_timesteps"]
     assert (args.n_envs or run["n_envs"]) == cfg["run"]["n_envs"]
     assert run["env_kwargs"] == cfg["run"]["env_kwargs"]
+    assert run["normalize"] == cfg["run"]["normalize"]
+    assert run["zero_init_action"] == cfg["run"].get("zero_init_action", False)  # older runs: off
     saved = dict(cfg["hyperparams"])
     if "policy_kwargs" in saved:  # runs of release 1 saved SB3's in-place use_sde=False
         saved["policy_kwargs"] = {k: v for k, v in saved["policy_kwargs"].items() if (k, v) != ("use_sde", False)}
