@@ -3,6 +3,7 @@ change that silently alters a shipped agent fails here (re-ship or re-train it t
 
 import json
 
+import numpy as np
 import pytest
 
 pytest.importorskip("stable_baselines3")
@@ -53,7 +54,11 @@ def test_shipped_train_command_still_reproduces_the_run_settings(model_dir):
     assert args.timesteps == cfg["run"]["n_timesteps"]
     assert (args.n_envs or run["n_envs"]) == cfg["run"]["n_envs"]
     assert run["env_kwargs"] == cfg["run"]["env_kwargs"]
-    assert run["normalize"] == cfg["run"]["normalize"]
+    # what the model was normalized with (its vecnormalize.npz; release-1 configs saved that as `true`)
+    with np.load(model_dir / "vecnormalize.npz", allow_pickle=False) as saved_norm:
+        trained_with = {k: bool(saved_norm[k]) for k in ("norm_obs", "norm_reward")}
+    norm = run["normalize"]
+    assert isinstance(norm, dict) and {k: norm.get(k, True) for k in trained_with} == trained_with
     assert run["zero_init_action"] == cfg["run"].get("zero_init_action", False)  # older runs: off
     saved = dict(cfg["hyperparams"])
     if "policy_kwargs" in saved:  # runs of release 1 saved SB3's in-place use_sde=False
