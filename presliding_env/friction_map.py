@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import detmath
 from . import layout as L
 from ._jit import kernel
 from ._validate import check_range
@@ -121,7 +122,7 @@ def friction_scale(p, x: float) -> float:
         return 1.0
     return (
         1.0
-        + p[L.FMAP_A0] * math.sin(p[L.FMAP_K0] * x + p[L.FMAP_P0])
-        + p[L.FMAP_A1] * math.sin(p[L.FMAP_K1] * x + p[L.FMAP_P1])
-        + p[L.FMAP_A2] * math.sin(p[L.FMAP_K2] * x + p[L.FMAP_P2])
+        + p[L.FMAP_A0] * detmath.sin(p[L.FMAP_K0] * x + p[L.FMAP_P0])
+        + p[L.FMAP_A1] * detmath.sin(p[L.FMAP_K1] * x + p[L.FMAP_P1])
+        + p[L.FMAP_A2] * detmath.sin(p[L.FMAP_K2] * x + p[L.FMAP_P2])
     )

@@ -121,7 +121,7 @@ FRICTION_CORNERS = [
 ]
 
 
-@pytest.mark.parametrize("friction", FRICTION_CORNERS, ids=lambda f: f"{f.name}-{id(f) % 1000}")
+@pytest.mark.parametrize("friction", FRICTION_CORNERS, ids=[f"{f.name}-{i}" for i, f in enumerate(FRICTION_CORNERS)])
 @pytest.mark.parametrize("kind", ["two-mass", "rigid"])
 @pytest.mark.parametrize("controller", ["none", "p-pi"])
 def test_friction_corners_are_passive(friction, kind, controller):

@@ -28,9 +28,9 @@ def test_edit_in_a_called_module_is_picked_up(tmp_path):
     assert _run(tmp_path) == first  # unchanged source: same result from the cache
     stribeck = tmp_path / "presliding_env" / "friction" / "stribeck.py"
     text = stribeck.read_text()
-    assert "return fc + (fs - fc) * math.exp(-e)" in text
-    old = "return fc + (fs - fc) * math.exp(-e)"
-    stribeck.write_text(text.replace(old, "return 2.0 * fc + (fs - fc) * math.exp(-e)"))
+    assert "return fc + (fs - fc) * detmath.exp(-e)" in text
+    old = "return fc + (fs - fc) * detmath.exp(-e)"
+    stribeck.write_text(text.replace(old, "return 2.0 * fc + (fs - fc) * detmath.exp(-e)"))
     second = _run(tmp_path)
     # Coulomb at 1 mm/s: |S|·tanh(v/v_eps); doubling fc adds fc·tanh(20) ≈ 0.05 Nm
     assert abs(second - first - 0.05) < 1e-6

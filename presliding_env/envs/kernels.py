@@ -11,11 +11,10 @@ reference of an episode is ``x_ref`` (padded with ``REF_PAD`` copies of the last
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit, prange
 
+from .. import detmath
 from .. import layout as L
 from .._jit import kernel
 from ..friction.dispatch import friction_presliding
@@ -70,7 +69,7 @@ def reward_error_term(abs_error_mm: float) -> float:
     "inside" (a continuous reward barely separates 9 µm from 12 µm)."""
     if abs_error_mm <= BAND_MM:
         return 1.0
-    return max(-1.0, -0.5 * math.log10(abs_error_mm / BAND_MM))
+    return max(-1.0, -0.5 * detmath.log10(abs_error_mm / BAND_MM))
 
 
 @kernel
@@ -81,7 +80,7 @@ def _clip(x: float) -> float:
 @kernel
 def symlog(x: float, scale: float) -> float:
     """sign(x)·log10(1 + |x|/scale)."""
-    y = math.log10(1.0 + abs(x) / scale)
+    y = detmath.log10(1.0 + abs(x) / scale)
     return y if x >= 0.0 else -y
 
 

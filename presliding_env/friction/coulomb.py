@@ -11,10 +11,10 @@ No presliding: the force is zero at rest, which is what makes it the "no memory"
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import ClassVar
 
+from .. import detmath
 from .._jit import kernel
 from .._validate import check_range
 from ..layout import FT0
@@ -75,7 +75,7 @@ P_VISCOUS, P_V_EPS = _P["viscous_nm_s_mm"], _P["v_eps_mm_s"]
 
 @kernel
 def static_force(p, v: float) -> float:
-    return stribeck_abs(v, p[P_FC], p[P_FS], p[P_VS], p[P_DELTA]) * math.tanh(v / p[P_V_EPS]) + p[P_VISCOUS] * v
+    return stribeck_abs(v, p[P_FC], p[P_FS], p[P_VS], p[P_DELTA]) * detmath.tanh(v / p[P_V_EPS]) + p[P_VISCOUS] * v
 
 
 @kernel

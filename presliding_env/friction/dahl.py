@@ -10,10 +10,10 @@ bearing friction on the motor side of the two-mass axis.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, replace
 from typing import ClassVar
 
+from .. import detmath
 from .._jit import kernel
 from .._validate import check_range
 from ..layout import FT0
@@ -64,7 +64,7 @@ def dahl_update(f: float, dx: float, fc: float, sigma: float) -> float:
     if dx == 0.0:
         return f
     d = 1.0 if dx > 0.0 else -1.0
-    return d * fc + (f - d * fc) * math.exp(-sigma * abs(dx) / fc)
+    return d * fc + (f - d * fc) * detmath.exp(-sigma * abs(dx) / fc)
 
 
 @kernel

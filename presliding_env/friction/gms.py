@@ -13,10 +13,10 @@ step; the stick-to-slip switch clips the element at its threshold.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import ClassVar
 
+from .. import detmath
 from .._jit import kernel
 from .._validate import check_range
 from ..layout import FT0
@@ -137,7 +137,7 @@ def advance(s, p, dx: float, h: float) -> float:
     d = 1.0 if dx > 0.0 else -1.0
     s_v = stribeck(v, p[P_FC], p[P_FS], p[P_VS], p[P_DELTA])
     s_abs = stribeck_abs(v, p[P_FC], p[P_FS], p[P_VS], p[P_DELTA])
-    decay = math.exp(-p[P_C] * h / s_abs)
+    decay = detmath.exp(-p[P_C] * h / s_abs)
     total = 0.0
     for i in range(n):
         fi = s[S_F0 + i]

@@ -18,6 +18,7 @@ import math
 from dataclasses import dataclass
 from typing import ClassVar
 
+from .. import detmath
 from .._jit import kernel
 from .._validate import check_range
 from ..layout import FT0
@@ -109,7 +110,8 @@ S_Z = state_slots(LuGreParams)["z_mm"]  # bristle deflection [mm]
 def _sigma1(p, v: float) -> float:
     vd = p[P_VD]
     if vd > 0.0:
-        return p[P_SIGMA1] * math.exp(-((v / vd) ** 2))
+        q = v / vd
+        return p[P_SIGMA1] * detmath.exp(-(q * q))
     return p[P_SIGMA1]
 
 
@@ -134,7 +136,7 @@ def tangent(s, p, v_pred: float, h: float):
         z_new = z
     else:
         z_ss = d * g / sigma0
-        decay = math.exp(-sigma0 * abs(v_pred) * step / g)
+        decay = detmath.exp(-sigma0 * abs(v_pred) * step / g)
         z_new = z_ss + (z - z_ss) * decay
         slope_z = (z_ss - z) * decay * sigma0 * step * d / g
     k_damp = 0.5 * sigma0 + sigma1 / step
@@ -153,7 +155,7 @@ def advance(s, p, dx: float, h: float) -> float:
     if dx != 0.0:
         g = stribeck_abs(v, p[P_FC], p[P_FS], p[P_VS], p[P_DELTA])
         z_ss = sign(v) * g / sigma0
-        z_new = z_ss + (z - z_ss) * math.exp(-sigma0 * abs(dx) / g)
+        z_new = z_ss + (z - z_ss) * detmath.exp(-sigma0 * abs(dx) / g)
     else:
         z_new = z
     f = sigma0 * z_new + _sigma1(p, v) * (z_new - z) / h + p[P_SIGMA2] * v

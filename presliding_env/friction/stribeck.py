@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-import math
-
+from .. import detmath
 from .._jit import kernel
 
 
@@ -16,8 +15,8 @@ def stribeck_abs(v: float, fc: float, fs: float, vs: float, delta: float) -> flo
     elif delta == 2.0:
         e = r * r
     else:
-        e = r**delta
-    return fc + (fs - fc) * math.exp(-e)
+        e = detmath.pow_nonneg(r, delta)
+    return fc + (fs - fc) * detmath.exp(-e)
 
 
 @kernel

@@ -36,6 +36,7 @@ import math
 from dataclasses import dataclass
 from typing import ClassVar
 
+from .. import detmath
 from .._jit import kernel
 from .._validate import check_range
 from ..layout import FT0, PRESLIDING_MEMORY_DEPTH, PRESLIDING_MEMORY_SLOTS
@@ -92,12 +93,12 @@ S_Z1 = S_MEM + M_Z1
 def _branch(x: float, xr: float, zr: float, d: float, fc: float, k: float) -> float:
     """Masing branch from the reversal point (xr, zr) in direction d, at travel x."""
     span = 2.0 * fc
-    return zr + d * span * (1.0 - math.exp(-k * abs(x - xr) / span))
+    return zr + d * span * (1.0 - detmath.exp(-k * abs(x - xr) / span))
 
 
 @kernel
 def _virgin(x: float, fc: float, k: float) -> float:
-    return math.copysign(fc * (1.0 - math.exp(-k * abs(x) / fc)), x)
+    return math.copysign(fc * (1.0 - detmath.exp(-k * abs(x) / fc)), x)
 
 
 @kernel
@@ -195,7 +196,7 @@ def _lag_terms(dx: float, v: float, fc, fs, vs, delta, b):
     s_abs = stribeck_abs(v, fc, fs, vs, delta)
     s = s_abs if v > 0.0 else (-s_abs if v < 0.0 else 0.0)
     r = b * abs(dx) / s_abs
-    decay = math.exp(-r)
+    decay = detmath.exp(-r)
     gain = (1.0 - decay) / r if r > 1e-8 else 1.0 - 0.5 * r
     return s, decay, gain
 
