@@ -88,10 +88,19 @@ def cmd_train(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_numerics_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--numerics",
+        choices=("exact", "torch"),
+        default="exact",
+        help="policy inference: exact float64, the same on every CPU (default), or SB3's float32 predict",
+    )
+
+
 def cmd_evaluate(args: argparse.Namespace) -> int:
     from .compare import load_agent, run_compare
 
-    agent = load_agent(args.model, env_id=args.env, prefer_best=not args.final)
+    agent = load_agent(args.model, env_id=args.env, prefer_best=not args.final, numerics=args.numerics)
     run_compare([agent], [args.suite], args.seeds, args.size, args.json, args.plot)
     return 0
 
@@ -102,7 +111,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     paths = args.models or zoo_models()
     if not paths:
         raise ConfigError("no --models given and agents/zoo/ holds no shipped model")
-    run_compare(load_agents(paths), args.suites, args.seeds, args.size, args.json, args.plot)
+    run_compare(load_agents(paths, args.numerics), args.suites, args.seeds, args.size, args.json, args.plot)
     return 0
 
 
@@ -225,12 +234,14 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--env", help="fail unless the model was trained on this env id")
     e.add_argument("--final", action="store_true", help="use model.zip rather than best_model.zip")
     e.add_argument("--suite", choices=SUITES, default="settle", help="scenario suite (default settle)")
+    _add_numerics_arg(e)
     _add_benchmark_output_args(e, "write settling time vs distance PNG")
     e.set_defaults(func=cmd_evaluate)
 
     c = sub.add_parser("compare", help="headline table: P-PI, P-PI-FFFO and the shipped agents on all suites")
     c.add_argument("--models", nargs="*", type=Path, help="agent directories (default: every agents/zoo/* model)")
     c.add_argument("--suites", type=parse_suites, default=list(SUITES), help="comma list (default: every suite)")
+    _add_numerics_arg(c)
     _add_benchmark_output_args(c, "write one settling-time panel per suite as PNG")
     c.set_defaults(func=cmd_compare)
 

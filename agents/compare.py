@@ -22,8 +22,8 @@ def zoo_models() -> list[Path]:
     return sorted(p for p in ZOO_DIR.iterdir() if (p / "config.json").exists()) if ZOO_DIR.exists() else []
 
 
-def load_agents(paths: Sequence[str | Path]) -> list[Agent]:
-    agents = [load_agent(p) for p in paths]
+def load_agents(paths: Sequence[str | Path], numerics: str = "exact") -> list[Agent]:
+    agents = [load_agent(p, numerics=numerics) for p in paths]
     names = [a.name for a in agents]
     for i, a in enumerate(agents):  # two runs with one directory name: qualify by parent
         if names.count(a.name) > 1:

@@ -57,15 +57,44 @@ def write_config(run_dir: Path, info: dict[str, Any]) -> None:
     (run_dir / CONFIG_FILE).write_text(json.dumps(data, indent=2, default=str))
 
 
+NUMERICS = ("exact", "torch")
+
+
 class FrozenPolicy:
     """A model's deterministic policy with frozen observation normalization: what
-    :func:`presliding_env.benchmark.evaluate` runs (``predict``, ``normalize_obs``, ``env_kwargs``)."""
+    :func:`presliding_env.benchmark.evaluate` runs (``predict``, ``normalize_obs``, ``env_kwargs``).
 
-    def __init__(self, model: Any, normalizer: Any, env_kwargs: dict[str, Any], name: str) -> None:
+    ``numerics="exact"`` (default) computes actions with :class:`agents.exact_policy.ExactPolicy`
+    (float64, the same bits on every CPU; weights copied now); a network it cannot express
+    falls back to SB3's float32 ``predict`` with a warning.  ``numerics="torch"`` always runs
+    SB3's ``predict`` (results may differ in the last bits between CPUs).  :attr:`numerics`
+    says which one runs: ``"float64-exact"`` or ``"torch-float32"``.
+    """
+
+    def __init__(
+        self, model: Any, normalizer: Any, env_kwargs: dict[str, Any], name: str, numerics: str = "exact"
+    ) -> None:
+        if numerics not in NUMERICS:
+            raise ValueError(f"numerics={numerics!r} is unknown; choose one of {', '.join(map(repr, NUMERICS))}")
         self.model = model
         self.normalizer = normalizer
         self.env_kwargs = env_kwargs
         self.name = name
+        self._exact: Any = None
+        self.numerics = "torch-float32"
+        if numerics == "exact":
+            from .exact_policy import ExactPolicy, UnsupportedPolicy
+
+            try:
+                self._exact = ExactPolicy(model.policy)
+                self.numerics = ExactPolicy.numerics
+            except UnsupportedPolicy as exc:
+                import warnings
+
+                warnings.warn(
+                    f"{name}: {exc}; running SB3's float32 predict, whose results may differ between CPUs",
+                    stacklevel=2,
+                )
 
     def normalize_obs(self, obs: np.ndarray) -> np.ndarray:
         if self.normalizer is None:
@@ -73,17 +102,20 @@ class FrozenPolicy:
         return np.asarray(self.normalizer.normalize_obs(obs))
 
     def predict(self, obs, state=None, episode_start=None, deterministic: bool = True):
+        if self._exact is not None and deterministic:
+            return self._exact.predict(obs, state)
         return self.model.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
 
 
 class Agent(FrozenPolicy):
     """A trained residual policy loaded from a run or zoo directory, with its config."""
 
-    def __init__(self, model: Any, normalizer: Any, config: dict[str, Any], name: str) -> None:
+    def __init__(self, model: Any, normalizer: Any, config: dict[str, Any], name: str, numerics: str = "exact") -> None:
         self.config = config
         self.env_id = config["env_id"]
         merged = {**_registered_kwargs(self.env_id), **config.get("env_kwargs", {})}
-        super().__init__(model, normalizer, {k: v for k, v in merged.items() if k in POLICY_ENV_KEYS}, name)
+        kwargs = {k: v for k, v in merged.items() if k in POLICY_ENV_KEYS}
+        super().__init__(model, normalizer, kwargs, name, numerics)
 
 
 def _registered_kwargs(env_id: str) -> dict[str, Any]:
@@ -109,11 +141,21 @@ def find_model_file(path: Path, prefer_best: bool = True) -> Path:
     raise AgentLoadError(f"{path} holds no model file ({' or '.join(MODEL_FILES)})")
 
 
-def load_agent(path: str | Path, name: str | None = None, env_id: str | None = None, prefer_best: bool = True) -> Agent:
+def load_agent(
+    path: str | Path,
+    name: str | None = None,
+    env_id: str | None = None,
+    prefer_best: bool = True,
+    numerics: str = "exact",
+) -> Agent:
     """Load a run or zoo directory (or a model zip next to its config.json) as an :class:`Agent`.
 
-    ``env_id``, if given, must match the env the model was trained on.
+    ``env_id``, if given, must match the env the model was trained on.  ``numerics``: how
+    actions are computed (:class:`FrozenPolicy`): ``"exact"`` (float64, the same on every
+    CPU) or ``"torch"`` (SB3's float32 ``predict``).
     """
+    if numerics not in NUMERICS:
+        raise AgentLoadError(f"numerics={numerics!r} is unknown; choose one of {', '.join(map(repr, NUMERICS))}")
     path = Path(path)
     model_file = find_model_file(path, prefer_best)
     run_dir = model_file.parent
@@ -171,7 +213,7 @@ def load_agent(path: str | Path, name: str | None = None, env_id: str | None = N
                 f"{vn_file}: statistics of {normalizer.mean.shape} observations, "
                 f"the env gives {env.observation_space.shape}"
             )
-    return Agent(model, normalizer, config, name or config.get("name") or run_dir.name)
+    return Agent(model, normalizer, config, name or config.get("name") or run_dir.name, numerics)
 
 
 def _check_spaces(model: Any, env: Any, model_file: Path) -> None:

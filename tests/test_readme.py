@@ -16,3 +16,11 @@ def test_readme_python_block_runs(index):
         pytest.importorskip("stable_baselines3")
         code = code.replace("100_000", "8192")
     exec(compile(code, f"README block {index}", "exec"), {})
+
+
+def test_ci_runs_the_readme_test_command_verbatim():
+    quickstart = re.search(r"## Quickstart\n\n```bash\n(.*?)```", README.read_text(), flags=re.S).group(1).splitlines()
+    assert len(quickstart) == 2
+    ci = (README.parent / ".ci" / "run").read_text().strip().splitlines()[-1]
+    assert ci == quickstart[1]
+    assert "-n auto" in ci  # both cores (pytest-xdist)

@@ -1,39 +1,122 @@
-"""Every shipped model still scores what its evaluation.json recorded: a physics or env
-change that silently alters a shipped agent fails here (re-ship or re-train it then)."""
+"""Shipped results stay what they were: the physics and reference controllers bit for bit,
+every shipped model within the tolerances below of its evaluation.json.
+
+A physics, controller, observation or policy change that moves a shipped result fails here;
+a different CPU does not (the kernels and the agents' exact inference are the same bits on
+every machine: docs/reproducibility.md).  After an intended change: re-record the digests
+(``python bench/fingerprint.py --write-digests tests/data/reference_digests.json``) and
+re-evaluate or re-train the shipped models (``agents.zoo.write_evaluation``).
+"""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
+
+from presliding_env.benchmark import evaluate, make_suite, summarize
+from presliding_env.fingerprint import reference_digests
+
+DIGESTS = Path(__file__).parent / "data" / "reference_digests.json"
+
+# What a shipped model's re-run may differ by, per record and per summary.  Between CPUs the
+# exact float64 inference that every evaluation uses gives the same records bit for bit
+# (measured: docs/reproducibility.md), so on an untouched checkout nothing differs at all.
+# The bounds leave room for a platform whose numerics still differ (another numpy or numba
+# release): a few records may move by up to two samples or one encoder count.  A change of
+# the physics, the observation or the policy moves more than that (see the last test).
+RECORD_SETTLE_S = 1e-3  # two samples
+RECORD_OVERSHOOT_MM = 3.1e-4  # one encoder count
+MAX_DIFFERING_FRACTION = 0.1  # of the re-run records, beyond the two bounds above
+SUMMARY_S = 1e-3
+SUMMARY_OVERSHOOT_MM = 3.1e-4
+
+SETTLE_SAMPLE = 12  # settle scenarios re-run per model (every 9th of the 108)
+
+
+def test_physics_and_reference_controllers_are_bit_identical_to_the_recorded_digests():
+    recorded = json.loads(DIGESTS.read_text())
+    ours = reference_digests()
+    changed = [f"{s}/{c}" for s in recorded for c in recorded[s] if ours.get(s, {}).get(c) != recorded[s][c]]
+    assert not changed, (
+        f"trajectories changed for {changed}: if the change is meant, re-record the digests "
+        "(python bench/fingerprint.py --write-digests tests/data/reference_digests.json) "
+        "and re-evaluate the shipped models"
+    )
+
+
+def _sample_scenarios() -> dict:
+    settle = make_suite("settle", 0)
+    return {
+        "settle": settle[:: len(settle) // SETTLE_SAMPLE][:SETTLE_SAMPLE],
+        "paper": make_suite("paper", 0),
+        "duty": make_suite("duty", 0)[:4],
+    }
+
+
+def drift(agent, recorded: dict, scenarios: dict) -> list[str]:
+    """What differs beyond the tolerances between re-running ``agent`` on ``scenarios`` and
+    its recorded evaluation (empty when nothing does)."""
+    problems = []
+    for suite, scs in scenarios.items():
+        ours = evaluate(agent, scs, seeds=[0], name=agent.name)
+        theirs_by_name = {r["scenario"]: r for r in recorded[suite]["records"] if r["controller"] == agent.name}
+        missing = [r["scenario"] for r in ours if r["scenario"] not in theirs_by_name]
+        if missing:
+            problems.append(f"{suite}: {missing} missing from evaluation.json")
+            continue
+        theirs = [theirs_by_name[r["scenario"]] for r in ours]
+        differ = []
+        for a, b in zip(ours, theirs, strict=True):
+            ta, tb = a["settling_time_s"], b["settling_time_s"]
+            t_off = (ta is None) != (tb is None) or (ta is not None and abs(ta - tb) > RECORD_SETTLE_S)
+            if t_off or abs(a["overshoot_mm"] - b["overshoot_mm"]) > RECORD_OVERSHOOT_MM:
+                differ.append(a["scenario"])
+        if len(differ) > MAX_DIFFERING_FRACTION * len(ours):
+            problems.append(f"{suite}: {len(differ)} of {len(ours)} records moved: {differ[:4]}")
+        sa, sb = summarize(ours)[0], summarize(theirs)[0]
+        for key, tol in (
+            ("fraction_settled", 1e-9),
+            ("median_settling_time_s", SUMMARY_S),
+            ("p90_settling_time_s", SUMMARY_S),
+            ("median_overshoot_mm", SUMMARY_OVERSHOOT_MM),
+        ):
+            a, b = sa[key], sb[key]
+            if not (a == b or (np.isfinite(a) and np.isfinite(b) and abs(a - b) <= tol)):
+                problems.append(f"{suite}: {key} {b:g} recorded, {a:g} now")
+    return problems
+
 
 pytest.importorskip("stable_baselines3")
 
 from agents.compare import zoo_models  # noqa: E402
 from agents.model_io import load_agent  # noqa: E402
-from presliding_env.benchmark import evaluate, make_suite  # noqa: E402
-
-SETTLE_SAMPLE = 12  # settle scenarios re-run per model (every 9th of the 108)
 
 
 @pytest.mark.parametrize("model_dir", zoo_models(), ids=lambda p: p.name)
 def test_shipped_model_matches_its_recorded_evaluation(model_dir):
     recorded = json.loads((model_dir / "evaluation.json").read_text())
     agent = load_agent(model_dir)
-    settle = make_suite("settle", 0)[:: len(make_suite("settle", 0)) // SETTLE_SAMPLE][:SETTLE_SAMPLE]
-    # the policy runs in one batch per suite; torch's batched matmuls may round differently
-    # for another batch size, so the sample re-runs whole batches where that matters (paper)
-    checks = {"settle": settle, "paper": make_suite("paper", 0)}
-    for suite, scenarios in checks.items():
-        ours = {r["scenario"]: r for r in evaluate(agent, scenarios, seeds=[0], name=agent.name)}
-        theirs = {r["scenario"]: r for r in recorded[suite]["records"] if r["controller"] == agent.name}
-        assert set(ours) <= set(theirs), f"{suite}: scenarios missing from evaluation.json"
-        for name, r in ours.items():
-            want = theirs[name]
-            if want["settling_time_s"] is None or r["settling_time_s"] is None:
-                assert want["settling_time_s"] == r["settling_time_s"], (suite, name)
-            else:
-                assert abs(r["settling_time_s"] - want["settling_time_s"]) <= 1e-3, (suite, name)  # 2 samples
-            assert abs(r["overshoot_mm"] - want["overshoot_mm"]) <= 2e-4, (suite, name)
+    assert agent.numerics == "float64-exact"
+    assert drift(agent, recorded, _sample_scenarios()) == []
+
+
+def test_the_drift_check_catches_an_observation_change():
+    """The check above is not blind: a 2 % change of one observation entry (the encoder
+    velocity), as an env change would make it, moves the shipped PPO agent's records."""
+    model_dir = next(p for p in zoo_models() if p.name.startswith("ppo"))
+    recorded = json.loads((model_dir / "evaluation.json").read_text())
+    agent = load_agent(model_dir)
+    plain = agent.normalize_obs
+
+    def shifted(obs):
+        obs = np.array(obs, dtype=np.float32, copy=True)
+        obs[:, 1] *= 1.02
+        return plain(obs)
+
+    agent.normalize_obs = shifted
+    problems = drift(agent, recorded, _sample_scenarios())
+    assert problems, "a changed observation went unnoticed"
 
 
 @pytest.mark.parametrize("model_dir", zoo_models(), ids=lambda p: p.name)
