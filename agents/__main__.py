@@ -34,6 +34,21 @@ def positive_int(text: str) -> int:
     return int(f)
 
 
+def thread_count(text: str) -> int:
+    """--threads: a whole number of torch threads in [1, 1024]."""
+    n = positive_int(text)
+    if n > 1024:
+        raise argparse.ArgumentTypeError(f"{text!r} must be a whole number from 1 to 1024")
+    return n
+
+
+def out_folder(text: str) -> Path:
+    """--out: a folder path; an empty one would train into the current folder."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("must name a folder (an empty --out would write into the current folder)")
+    return Path(text)
+
+
 def minutes_arg(text: str) -> float:
     """--minutes: a number of minutes, checked like the run setting ``max_train_minutes``."""
     try:
@@ -84,7 +99,8 @@ def cmd_train(args: argparse.Namespace) -> int:
         progress_bar=not args.no_progress,
         verbose=args.verbose,
     )
-    print(f"saved {run_dir}/model.zip (best: {run_dir}/best_model.zip)")
+    best = run_dir / "best_model.zip"
+    print(f"saved {run_dir}/model.zip" + (f" (best evaluation: {best})" if best.exists() else " (no evaluation yet)"))
     return 0
 
 
@@ -129,6 +145,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         plot_learning_curves(done, args.out / "learning_curves.png")
         print(f"wrote {args.out / 'learning_curves.png'} ({len(done)} of {len(runs)} runs)")
     finished = [r for r in runs if (r / "model.zip").exists()]
+    if not finished:
+        print(f"error: none of the {len(runs)} trials finished (their errors are above)", file=sys.stderr)
+        return 1
     if finished:
         from .seeds import seed_rows, seed_table
 
@@ -188,8 +207,11 @@ def cmd_curves(args: argparse.Namespace) -> int:
     missing = [str(r) for r in args.runs if not (r / "evaluations.jsonl").exists()]
     if missing:
         raise FileNotFoundError(f"no training run (evaluations.jsonl) in {', '.join(missing)}")
-    plot_learning_curves(args.runs, args.out)
-    print(f"wrote {args.out}")
+    out = args.out if args.out.suffix else args.out.with_suffix(".png")
+    if out.is_dir():
+        raise FileExistsError(f"--out {out} is a folder; name the PNG file to write")
+    plot_learning_curves(args.runs, out)
+    print(f"wrote {out}")
     return 0
 
 
@@ -220,10 +242,10 @@ def build_parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     t.add_argument("--seed", type=int, help="seed of model and envs (default 0; with --resume: the run's)")
     t.add_argument("--n-envs", type=positive_int, help="parallel envs in the native vector env (default: config)")
-    t.add_argument("--out", type=Path, help="run directory (default runs/<algo>-<env>-seed<seed>)")
+    t.add_argument("--out", type=out_folder, help="run directory (default runs/<algo>-<env>-seed<seed>)")
     t.add_argument("--resume", action="store_true", help="continue the run in --out from its last checkpoint")
     t.add_argument(
-        "--threads", type=positive_int, default=1, help="torch threads (default 1: faster than 2 for these small nets)"
+        "--threads", type=thread_count, default=1, help="torch threads (default 1: faster than 2 for these small nets)"
     )
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
     t.add_argument("--verbose", type=int, default=0, help="SB3 verbosity (0, 1, 2)")
@@ -257,7 +279,7 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--env", default=DEFAULT_ENV, help=f"registered env id (default {DEFAULT_ENV})")
     w.add_argument("--timesteps", type=positive_int, default=60000, help="steps per run (default 60000)")
     w.add_argument("--hyperparams", nargs="*", default=[], metavar="K=V", help="overrides for every run")
-    w.add_argument("--out", type=Path, default=Path("runs/sweep"), help="folder of the runs (default runs/sweep)")
+    w.add_argument("--out", type=out_folder, default=Path("runs/sweep"), help="folder of the runs (default runs/sweep)")
     w.add_argument(
         "--table-suites", type=parse_suites, default=["settle", "duty"],
         help="suites of the per-seed table printed at the end (default settle,duty)",
@@ -280,7 +302,7 @@ def build_parser() -> argparse.ArgumentParser:
     u.add_argument("--timesteps", type=positive_int, default=60000, help="steps per trial at most (default 60000)")
     u.add_argument("--seed", type=int, default=0, help="seed of the search and the trials (default 0)")
     u.add_argument("--hyperparams", nargs="*", default=[], metavar="K=V", help="fixed overrides for every trial")
-    u.add_argument("--out", type=Path, default=Path("runs/tune"), help="folder of the trials (default runs/tune)")
+    u.add_argument("--out", type=out_folder, default=Path("runs/tune"), help="folder of the trials (default runs/tune)")
     _add_ray_args(u)
     u.set_defaults(func=cmd_tune)
 
@@ -318,6 +340,9 @@ def main(argv: list[str] | None = None) -> int:
     except (ConfigError, AgentLoadError, FileNotFoundError, FileExistsError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # disk full, read-only file system, a name too long, a folder where a file goes
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
     except ImportError as exc:
         if "sweep" in str(exc):
             print(f"error: {exc}", file=sys.stderr)

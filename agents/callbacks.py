@@ -11,7 +11,6 @@ appends them with the mean training return to ``evaluations.jsonl`` and saves th
 from __future__ import annotations
 
 import copy
-import json
 import math
 import time
 from pathlib import Path
@@ -23,7 +22,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from presliding_env.benchmark import evaluate, make_suite, summarize
 
 from .model_io import POLICY_ENV_KEYS, VECNORM_FILE, FrozenPolicy
-from .safe_io import atomic_write, save_vecnormalize
+from .safe_io import append_jsonl, atomic_write, read_jsonl, save_vecnormalize
 
 EVAL_FILE = "evaluations.jsonl"
 EVAL_SEED = 1000  # scenario draw of the training evaluation (the benchmark uses seed 0)
@@ -84,8 +83,7 @@ class SettlingEvalCallback(BaseCallback):
         self._last_logged = 0
         log = self.run_dir / EVAL_FILE
         if log.exists():  # resumed run: keep the best score so far
-            for line in log.read_text().splitlines():
-                row = json.loads(line)
+            for row in read_jsonl(log, ("timesteps", "summary")):
                 if int(row["timesteps"]) == 0:
                     continue  # the untrained policy's row is no candidate
                 key = score_key(row["summary"])
@@ -146,8 +144,7 @@ class SettlingEvalCallback(BaseCallback):
         self.logger.record("eval/p90_settling_ms", 1e3 * summary["p90_settling_time_s"])
         self.logger.record("eval/fraction_settled", summary["fraction_settled"])
         self.logger.record("eval/median_overshoot_um", 1e3 * summary["median_overshoot_mm"])
-        with (self.run_dir / EVAL_FILE).open("a") as fh:
-            fh.write(json.dumps(row, default=float) + "\n")
+        append_jsonl(self.run_dir / EVAL_FILE, row)
         key = score_key(summary)
         if candidate and (self.best is None or key > self.best):
             self.best = key

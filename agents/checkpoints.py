@@ -96,11 +96,19 @@ def verify(folder: Path) -> str | None:
         return "no COMPLETE marker (killed while saving)"
     try:
         listed = json.loads(marker.read_text())["files"]
-    except (json.JSONDecodeError, KeyError, TypeError):
+        if not isinstance(listed, dict) or not all(
+            isinstance(name, str) and isinstance(meta, dict) and isinstance(meta.get("bytes"), int)
+            and isinstance(meta.get("sha256"), str)
+            for name, meta in listed.items()
+        ):  # fmt: skip
+            raise TypeError("files must map names to {bytes, sha256}")
+    except (json.JSONDecodeError, UnicodeDecodeError, KeyError, TypeError):
         return "damaged COMPLETE marker"
     for name, meta in listed.items():
         f = folder / name
-        if not f.exists():
+        if Path(name).name != name:
+            return f"COMPLETE lists {name!r}, which is not a file of the checkpoint"
+        if not f.is_file():
             return f"{name} is missing"
         if f.stat().st_size != meta["bytes"] or _sha256(f) != meta["sha256"]:
             return f"{name} does not match its checksum (damaged or truncated)"

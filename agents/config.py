@@ -175,12 +175,111 @@ def normalize_kwargs(value: Any) -> dict[str, Any] | bool:
     raise ConfigError(f"normalize={value!r} must be true, false or a dict like {{norm_obs: true, norm_reward: false}}")
 
 
+# set by the trainer itself: a hyperparameter may not override them
+RESERVED = {
+    "device": "training runs on the CPU",
+    "seed": "use --seed",
+    "verbose": "use --verbose",
+    "tensorboard_log": "every run logs to its own tb/ folder",
+    "action_noise": "use noise_type and noise_std",
+}
+# integer arguments: allowed range (others: [0, 1e9])
+INT_RANGES = {
+    "batch_size": (1, 10**6),
+    "n_steps": (1, 10**8),
+    "n_epochs": (1, 10**4),
+    "buffer_size": (1, 10**8),
+    "learning_starts": (0, 10**9),
+    "gradient_steps": (-1, 10**6),
+    "policy_delay": (1, 10**4),
+    "target_update_interval": (1, 10**9),
+    "sde_sample_freq": (-1, 10**9),
+    "stats_window_size": (1, 10**6),
+}
+# float arguments: (low, high, low open)
+FLOAT_RANGES = {
+    "learning_rate": (0.0, 1.0, True),
+    "gamma": (0.0, 1.0, True),
+    "tau": (0.0, 1.0, True),
+    "gae_lambda": (0.0, 1.0, False),
+    "clip_range": (0.0, 10.0, True),
+    "vf_coef": (0.0, 1e3, False),
+    "max_grad_norm": (0.0, 1e6, True),
+    "target_policy_noise": (0.0, 10.0, False),
+    "target_noise_clip": (0.0, 10.0, False),
+    "noise_std": (0.0, 10.0, False),
+}
+ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu")  # policy_kwargs.activation_fn, by name
+MAX_LAYER_WIDTH = 4096
+
+
+def _check_range(key: str, value: Any) -> None:
+    if key in FLOAT_RANGES:
+        lo, hi, open_lo = FLOAT_RANGES[key]
+        if not (lo < value <= hi if open_lo else lo <= value <= hi):
+            raise ConfigError(
+                f"hyperparameter {key}={value!r} is out of range {'(' if open_lo else '['}{lo:g}, {hi:g}]"
+            )
+
+
+def _check_int(key: str, value: Any) -> None:
+    lo, hi = INT_RANGES.get(key, (0, 10**9))
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or value != int(value) or not lo <= value <= hi:
+        raise ConfigError(f"hyperparameter {key}={value!r} must be an integer in [{lo}, {hi:.0e}]")
+
+
+def _check_train_freq(value: Any) -> None:
+    if isinstance(value, (list, tuple)):
+        ok = len(value) == 2 and value[1] in ("step", "episode")
+        if ok:
+            _check_int("train_freq", value[0])
+    else:
+        ok = True
+        _check_int("train_freq", value)
+    if not ok or (value[0] if isinstance(value, (list, tuple)) else value) < 1:
+        raise ConfigError(f"hyperparameter train_freq={value!r} must be a positive integer or [n, 'step' | 'episode']")
+
+
+def _check_policy_kwargs(value: Any) -> None:
+    if not isinstance(value, dict):
+        raise ConfigError(f"policy_kwargs={value!r} must be a mapping, e.g. {{net_arch: [64, 64]}}")
+
+    def layers_ok(x: Any) -> bool:
+        return isinstance(x, list) and all(
+            not isinstance(w, bool) and isinstance(w, int) and 1 <= w <= MAX_LAYER_WIDTH for w in x
+        )
+
+    arch = value.get("net_arch", [])
+    if not (layers_ok(arch) or (isinstance(arch, dict) and arch and all(layers_ok(v) for v in arch.values()))):
+        raise ConfigError(
+            f"policy_kwargs.net_arch={arch!r} must be a list of layer widths in [1, {MAX_LAYER_WIDTH}] "
+            "or a dict of such lists (pi, vf or qf)"
+        )
+    act = value.get("activation_fn")
+    if act is not None and (not isinstance(act, str) or act.lower() not in ACTIVATIONS):
+        raise ConfigError(f"policy_kwargs.activation_fn={act!r} must be one of {', '.join(ACTIVATIONS)}")
+
+
 def check_algo_kwargs(algo: str, kwargs: dict[str, Any]) -> None:
-    """Every key is a run setting or an argument of the SB3 class; numbers are numbers."""
+    """Every key is a run setting or an argument of the SB3 class; numbers are numbers in their
+    range; the trainer's own arguments (seed, device, …) are refused.  :func:`check_buildable`
+    then builds the model once, before any run folder exists."""
     cls = algo_class(algo)
     params = inspect.signature(cls.__init__).parameters
     allowed = (set(params) - {"self", "env", "_init_setup_model"}) | set(ZOO_NOISE_KEYS)
     for key, value in kwargs.items():
+        if key in RESERVED:
+            raise ConfigError(f"hyperparameter {key!r} is set by agents train: {RESERVED[key]}")
+        if key == "policy":
+            if value != "MlpPolicy":
+                raise ConfigError(f"policy={value!r}: the envs' observations are vectors; use MlpPolicy")
+            continue
+        if key == "policy_kwargs":
+            _check_policy_kwargs(value)
+            continue
+        if key == "train_freq":
+            _check_train_freq(value)
+            continue
         if key not in allowed:
             close = difflib.get_close_matches(key, sorted(allowed | set(RUN_KEYS)), n=1)
             hint = f"; did you mean {close[0]!r}?" if close else ""
@@ -194,10 +293,33 @@ def check_algo_kwargs(algo: str, kwargs: dict[str, Any]) -> None:
             continue
         default = params[key].default
         numeric = isinstance(default, (int, float)) and not isinstance(default, bool)
-        if numeric or key == "learning_rate":
+        if numeric or key == "learning_rate" or key in FLOAT_RANGES:
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-                if key == "train_freq" and isinstance(value, (list, tuple)):
-                    continue
                 raise ConfigError(f"hyperparameter {key}={value!r} must be a finite number")
+            if isinstance(default, int) and key not in FLOAT_RANGES:
+                _check_int(key, value)
+            _check_range(key, value)
         if isinstance(default, bool) and not isinstance(value, bool):
             raise ConfigError(f"hyperparameter {key}={value!r} must be true or false")
+        if key.endswith("_kwargs") and value is not None and not isinstance(value, dict):
+            raise ConfigError(f"hyperparameter {key}={value!r} must be a mapping")
+
+
+def check_buildable(algo: str, kwargs: dict[str, Any], make_kwargs: Any) -> None:
+    """Build the model once on one env (with a small replay buffer): SB3's own refusals of a
+    value (an unknown ``replay_buffer_kwargs`` key, a batch larger than a rollout, …) come
+    here as a :class:`ConfigError`, before any run folder exists."""
+    from presliding_env.envs.axis_env import PreslidingAxisEnv
+
+    probe = make_kwargs(dict(kwargs))
+    if "buffer_size" in probe:
+        probe["buffer_size"] = min(int(probe["buffer_size"]), 1000)
+    env = PreslidingAxisEnv()
+    try:
+        algo_class(algo)(env=env, device="cpu", **probe)
+    except Exception as exc:  # SB3 raises TypeError, ValueError, AssertionError for bad values
+        raise ConfigError(
+            f"--hyperparams: {algo_class(algo).__name__} refuses them ({type(exc).__name__}: {exc})"
+        ) from None
+    finally:
+        env.close()

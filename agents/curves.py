@@ -14,6 +14,7 @@ import numpy as np
 from presliding_env.benchmark import evaluate, make_suite, summarize
 
 from .callbacks import EVAL_FILE, EVAL_SEED
+from .safe_io import read_jsonl
 
 
 def read_evaluations(run_dir: Path) -> tuple[str, list[dict]]:
@@ -21,7 +22,7 @@ def read_evaluations(run_dir: Path) -> tuple[str, list[dict]]:
     log = run_dir / EVAL_FILE
     if not log.exists():
         raise FileNotFoundError(f"{run_dir} has no {EVAL_FILE} (was it evaluated during training?)")
-    return cfg["algo"], [json.loads(line) for line in log.read_text().splitlines() if line]
+    return cfg["algo"], read_jsonl(log, ("timesteps", "summary"))
 
 
 def curves_by_algo(runs: list[Path]) -> dict[str, dict[str, Any]]:

@@ -232,8 +232,11 @@ def convert_legacy_vecnormalize(run_dir: Path) -> list[Path]:
 
     written = []
     for pkl in sorted(Path(run_dir).glob("*" + LEGACY_VECNORM)):
-        with pkl.open("rb") as fh:
-            vec_norm = pickle.load(fh)  # the one deliberate unpickling: the user vouched for the file
+        try:
+            with pkl.open("rb") as fh:
+                vec_norm = pickle.load(fh)  # the one deliberate unpickling: the user vouched for the file
+        except (pickle.UnpicklingError, EOFError, AttributeError, ImportError, IndexError, TypeError) as exc:
+            raise AgentLoadError(f"{pkl} is not a readable VecNormalize pickle ({type(exc).__name__}: {exc})") from None
         dest = pkl.with_name(pkl.name.replace(LEGACY_VECNORM, VECNORM_FILE))
         save_vecnormalize(vec_norm, dest)
         written.append(dest)

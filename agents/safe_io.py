@@ -75,6 +75,51 @@ def _load_npz(path: Path, what: str) -> dict[str, np.ndarray]:
         raise UnsafeFileError(f"{path} is not a readable {what} file ({type(exc).__name__}: {exc})") from None
 
 
+# -- line logs (evaluations.jsonl) --------------------------------------------------------------
+def read_jsonl(path: Path, required: tuple[str, ...] = ()) -> list[dict[str, Any]]:
+    """The rows of a JSON-lines log; a damaged line (torn by a kill, edited, not an object with
+    the ``required`` keys) is skipped with a warning that names the file and the line."""
+    import warnings
+
+    rows = []
+    for i, line in enumerate(Path(path).read_text(errors="replace").splitlines(), 1):
+        if not line.strip():
+            continue
+        try:
+            row = json.loads(line)
+            if not isinstance(row, dict) or any(k not in row for k in required):
+                raise ValueError(f"not an object with {', '.join(required)}")
+        except ValueError as exc:
+            warnings.warn(f"{path}:{i}: skipping a damaged line ({exc})", RuntimeWarning, stacklevel=2)
+            continue
+        rows.append(row)
+    return rows
+
+
+def append_jsonl(path: Path, row: dict[str, Any]) -> None:
+    """Append one JSON line and fsync; a torn last line left by a kill is closed off first."""
+    path = Path(path)
+    text = json.dumps(row, default=float) + "\n"
+    if path.exists() and path.stat().st_size:
+        with open(path, "rb") as fh:
+            fh.seek(-1, os.SEEK_END)
+            if fh.read(1) != b"\n":
+                text = "\n" + text
+    with open(path, "a") as fh:
+        fh.write(text)
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
+def write_jsonl(path: Path, rows: list[dict[str, Any]]) -> None:
+    """Replace a JSON-lines log atomically."""
+
+    def write(tmp: Path) -> None:
+        tmp.write_text("".join(json.dumps(r, default=float) + "\n" for r in rows))
+
+    atomic_write(Path(path), write)
+
+
 # -- observation normalization -----------------------------------------------------------------
 def save_vecnormalize(vec_norm: Any, path: Path) -> None:
     """The statistics of an SB3 VecNormalize (array observations) as ``.npz``."""
@@ -189,8 +234,30 @@ def load_replay_buffer(model: Any, path: Path) -> None:
 
 
 # -- SB3 model zips ------------------------------------------------------------------------------
+MAX_ZIP_MEMBER_BYTES = 1 << 30  # 1 GiB unpacked per member (a policy of this package is < 10 MB)
+MAX_ZIP_DATA_BYTES = 64 << 20  # the ``data`` JSON: 64 MiB unpacked
+
+
+def check_zip_sizes(model_file: Path) -> None:
+    """Refuse a zip whose members would unpack past the limits (a zip bomb) before reading any."""
+    try:
+        with zipfile.ZipFile(model_file) as zf:
+            infos = zf.infolist()
+    except (zipfile.BadZipFile, OSError) as exc:
+        raise UnsafeFileError(f"{model_file} is not an SB3 model zip ({type(exc).__name__}: {exc})") from None
+    for info in infos:
+        limit = MAX_ZIP_DATA_BYTES if info.filename == "data" else MAX_ZIP_MEMBER_BYTES
+        if info.file_size > limit:
+            raise UnsafeFileError(
+                f"{model_file}: {info.filename} unpacks to {info.file_size:,} bytes; the limit is {limit:,}"
+            )
+    if sum(i.file_size for i in infos) > MAX_ZIP_MEMBER_BYTES:
+        raise UnsafeFileError(f"{model_file} unpacks to more than {MAX_ZIP_MEMBER_BYTES:,} bytes in all")
+
+
 def serialized_keys(model_file: Path) -> list[str]:
     """Keys of the zip's ``data`` JSON that SB3 would cloudpickle-load."""
+    check_zip_sizes(model_file)
     try:
         with zipfile.ZipFile(model_file) as zf:
             data = json.loads(zf.read("data").decode())

@@ -53,6 +53,7 @@ def _train_trial(config: dict[str, Any]) -> None:
     """Ray Tune function trainable: one agents.train run, reporting every evaluation."""
     from ray import tune
 
+    from .safe_io import read_jsonl
     from .train import train
 
     out = Path(config["run_dir"])
@@ -77,7 +78,7 @@ def _train_trial(config: dict[str, Any]) -> None:
         on_evaluation=report,
     )
     log = out / "evaluations.jsonl"
-    rows = [json.loads(x) for x in log.read_text().splitlines() if x] if log.exists() else []
+    rows = read_jsonl(log, ("timesteps", "summary")) if log.exists() else []
     if rows:
         report(rows[-1], final=True)
 
@@ -108,6 +109,9 @@ def run_sweep(
     require_ray()
     from ray import tune
 
+    for algo in algos:  # every setting checked before Ray starts
+        validate_trial_settings(algo, env_id, hyperparams)
+
     out = Path(out).resolve()
     out.mkdir(parents=True, exist_ok=True)
     _init_ray(address)
@@ -132,6 +136,16 @@ def run_sweep(
         if r.error:
             print(f"trial {r.config.get('pair')} failed: {r.error}")
     return [out / f"{a}-seed{s}" for a, s in pairs]
+
+
+def validate_trial_settings(algo: str, env_id: str, hyperparams: list[str] | None) -> None:
+    """What ``agents train`` checks before it makes a run folder, for a trial's settings."""
+    from .config import check_buildable, load_config
+    from .train import _materialize, check_env_kwargs
+
+    run, algo_kwargs = load_config(algo, env_id, hyperparams)
+    check_env_kwargs(env_id, run)
+    check_buildable(algo, algo_kwargs, _materialize)
 
 
 def search_space(algo: str) -> dict[str, Any]:
@@ -178,6 +192,7 @@ def run_tune(
 
     from .config import load_config
 
+    validate_trial_settings(algo, env_id, hyperparams)
     out = Path(out).resolve()
     out.mkdir(parents=True, exist_ok=True)
     _init_ray(address)

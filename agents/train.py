@@ -27,9 +27,18 @@ from pathlib import Path
 from typing import Any
 
 from .checkpoints import AtomicCheckpointCallback, Checkpoint, StopOnSignal, find_checkpoints, verify
-from .config import DEFAULT_ENV, ConfigError, algo_class, load_config, max_minutes
+from .config import DEFAULT_ENV, ConfigError, algo_class, check_buildable, load_config, max_minutes
 from .model_io import VECNORM_FILE, write_config
-from .safe_io import atomic_write, load_model, load_replay_buffer, restore_vecnormalize, save_vecnormalize
+from .run_lock import RunLock
+from .safe_io import (
+    atomic_write,
+    load_model,
+    load_replay_buffer,
+    read_jsonl,
+    restore_vecnormalize,
+    save_vecnormalize,
+    write_jsonl,
+)
 
 OFF_POLICY = ("sac", "td3", "tqc", "crossq")
 
@@ -45,6 +54,13 @@ class TrainingInterrupted(Exception):
 def _materialize(kwargs: dict[str, Any]) -> dict[str, Any]:
     """Config values → SB3 objects, as RL Zoo does (``noise_type``/``noise_std`` → action_noise)."""
     out = copy.deepcopy(kwargs)  # SB3 edits policy_kwargs in place; keep the config clean
+    act = (out.get("policy_kwargs") or {}).get("activation_fn")
+    if isinstance(act, str):  # by name in a config: the torch module class
+        from torch import nn
+
+        out["policy_kwargs"]["activation_fn"] = {
+            "tanh": nn.Tanh, "relu": nn.ReLU, "elu": nn.ELU, "leaky_relu": nn.LeakyReLU
+        }[act.lower()]  # fmt: skip
     if "noise_type" in out:
         import numpy as np
         from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
@@ -62,8 +78,7 @@ def _drop_evaluations_after(run_dir: Path, steps: int) -> None:
 
     log = run_dir / EVAL_FILE
     if log.exists():
-        rows = [ln for ln in log.read_text().splitlines() if ln and json.loads(ln)["timesteps"] <= steps]
-        log.write_text("".join(r + "\n" for r in rows))
+        write_jsonl(log, [r for r in read_jsonl(log, ("timesteps",)) if r["timesteps"] <= steps])
 
 
 def env_kwargs_for(env_id: str, run: dict[str, Any]) -> dict[str, Any]:
@@ -190,6 +205,11 @@ def train(
         saved = _resume_settings(out, algo, env_id, seed, n_envs, hyperparams, env_kwargs)
         algo, env_id, seed = saved["algo"], saved["env_id"], saved["seed"]
         run, algo_kwargs = saved["run"], saved["hyperparams"]
+        defaults, _ = load_config(algo, env_id)
+        missing = sorted(set(defaults) - set(run))
+        if missing:  # a config.json of an older release or edited by hand
+            print(f"--resume: {out}/config.json lacks run settings {missing}; using the config's defaults for them")
+            run = {**defaults, **run}
         if timesteps is not None:
             run["n_timesteps"] = timesteps
     else:
@@ -208,10 +228,23 @@ def train(
     run.setdefault("eval_at_start", False)
     run.setdefault("zero_init_action", False)
     check_env_kwargs(env_id, run)
+    if not resume:
+        check_buildable(algo, algo_kwargs, _materialize)
     cls = algo_class(algo)
+    if out.exists() and not out.is_dir():
+        raise FileExistsError(f"--out {out} is a file, not a folder")
     created = not out.exists()
     out.mkdir(parents=True, exist_ok=True)
+    lock = RunLock(out)
     try:
+        lock.acquire()
+    except BaseException:
+        if created:
+            shutil.rmtree(out, ignore_errors=True)
+        raise
+    try:
+        if not resume and (out / "config.json").exists():  # another run got here first
+            raise FileExistsError(f"{out} already holds a run; use --resume or another --out")
         return _train(
             cls,
             algo,
@@ -225,13 +258,17 @@ def train(
             eval_suite_size,
             verbose,
             on_evaluation,
+            timesteps is not None,
         )
     except TrainingInterrupted:
         raise
     except BaseException:
         if created and not find_checkpoints(out):
+            lock.release()
             shutil.rmtree(out, ignore_errors=True)
         raise
+    finally:
+        lock.release()
 
 
 def zero_action_head(model: Any) -> None:
@@ -257,7 +294,19 @@ def zero_action_head(model: Any) -> None:
 
 
 def _train(
-    cls, algo, env_id, out, seed, run, algo_kwargs, resume, progress_bar, eval_suite_size, verbose, on_evaluation=None
+    cls,
+    algo,
+    env_id,
+    out,
+    seed,
+    run,
+    algo_kwargs,
+    resume,
+    progress_bar,
+    eval_suite_size,
+    verbose,
+    on_evaluation=None,
+    timesteps_given: bool = False,
 ) -> Path:
     from stable_baselines3.common.callbacks import CallbackList
 
@@ -283,6 +332,13 @@ def _train(
             break
         else:
             print(f"no usable checkpoint in {out}/checkpoints: starting from step 0")
+        if timesteps_given and run["n_timesteps"] < start:
+            if env is not None:
+                env.close()
+            raise ConfigError(
+                f"--resume --timesteps {run['n_timesteps']}: the run is already at {start} steps; "
+                "pass a larger --timesteps to train on"
+            )
         _drop_evaluations_after(out, start)
     if model is None:
         env = make_training_env(env_id, run["n_envs"], run, seed)

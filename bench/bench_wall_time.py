@@ -19,6 +19,7 @@ import json
 from pathlib import Path
 
 from agents.callbacks import EVAL_FILE, EVAL_SEED
+from agents.safe_io import read_jsonl
 from presliding_env.benchmark import evaluate, make_suite, summarize
 
 SUITES = ("settle", "duty")
@@ -63,7 +64,7 @@ def main() -> None:
         verdict = "met" if ok else "not met"
         print(f"| {name} (no training) | – | – | {cell(r['settle'])} | {cell(r['duty'])} | {ratio} | {verdict} |")
     for run in args.runs:
-        rows = [json.loads(x) for x in (run / EVAL_FILE).read_text().splitlines() if x]
+        rows = read_jsonl(run / EVAL_FILE, ("timesteps", "summary"))
         algo = json.loads((run / "config.json").read_text())["algo"]
         shown: set[int] = set()
         for m in args.minutes:

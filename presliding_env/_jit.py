@@ -1,6 +1,7 @@
 """The one numba decorator every scalar kernel uses, and the package-wide cache key.
 
-``kernel`` = ``njit(cache=True, _nrt=False, error_model="numpy")``.  The kernels take flat float64 arrays and
+``kernel`` = ``njit(cache=True, _nrt=False, error_model="numpy")`` (``cache`` as
+:func:`choose_cache` finds a writable folder).  The kernels take flat float64 arrays and
 scalars and never allocate, so they need no reference counting; compiled with numba's
 runtime (the default), every call between kernels in different modules atomically
 increments and decrements the arrays' reference counts: with it the default closed-loop
@@ -21,11 +22,14 @@ from __future__ import annotations
 
 import hashlib
 import os
+import tempfile
+import warnings
 from pathlib import Path
 from typing import Any
 
 from numba import njit
 from numba.core import caching
+from numba.core import config as numba_config
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 
@@ -78,5 +82,52 @@ def _install_locators() -> None:
 
 _install_locators()
 
-_OPTIONS: dict[str, Any] = {"cache": True, "_nrt": False, "error_model": "numpy"}
+
+def _writable(path: Path) -> bool:
+    """Whether numba could keep cache files in ``path`` (made if missing)."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=path):
+            pass
+        return True
+    except OSError:
+        return False
+
+
+def choose_cache(package_dir: Path = PACKAGE_DIR) -> bool:
+    """Where compiled kernels are cached; False if nowhere (then every process compiles).
+
+    1. next to the sources (``__pycache__`` of each package folder), numba's default;
+    2. else ``NUMBA_CACHE_DIR`` if set and writable;
+    3. else ``<tempdir>/presliding-env-numba-<user>``, with one warning;
+    4. else no cache, with one warning.
+    """
+    folders = [package_dir, *(p for p in package_dir.iterdir() if (p / "__init__.py").exists())]
+    if all(_writable(p / "__pycache__") for p in folders):
+        return True
+    if numba_config.CACHE_DIR and _writable(Path(numba_config.CACHE_DIR)):  # type: ignore[attr-defined]
+        return True
+    user = str(os.getuid()) if hasattr(os, "getuid") else os.environ.get("USERNAME", "user")
+    fallback = Path(tempfile.gettempdir()) / f"presliding-env-numba-{user}"
+    if _writable(fallback):
+        numba_config.CACHE_DIR = str(fallback)  # type: ignore[attr-defined]
+        warnings.warn(
+            f"presliding_env: the package folder is read-only and NUMBA_CACHE_DIR is unset or unwritable; "
+            f"compiled kernels are cached in {fallback} (set NUMBA_CACHE_DIR to choose)",
+            RuntimeWarning,
+            stacklevel=2,
+        )
+        return True
+    warnings.warn(
+        "presliding_env: no writable folder for numba's cache (package folder, NUMBA_CACHE_DIR, temp dir); "
+        "kernels are compiled anew in every process",
+        RuntimeWarning,
+        stacklevel=2,
+    )
+    return False
+
+
+CACHE = choose_cache()
+_OPTIONS: dict[str, Any] = {"cache": CACHE, "_nrt": False, "error_model": "numpy"}
 kernel = njit(**_OPTIONS)
+parallel_kernel = njit(cache=CACHE, parallel=True)  # kernels with prange (they allocate nothing either)

@@ -34,6 +34,11 @@ def check_range(
     return v
 
 
+def store(obj: object, name: str, value: object) -> None:
+    """Set a field of a frozen dataclass to its checked, converted value (in ``__post_init__``)."""
+    object.__setattr__(obj, name, value)
+
+
 def check_bool(owner: str, name: str, value: object) -> bool:
     """Return ``value`` if it is True or False (numpy bools too); strings like "no" are errors."""
     if isinstance(value, bool) or type(value).__name__ == "bool_":

@@ -63,6 +63,8 @@ def make_suite(name: str, seed: int = 0, size: str = "full") -> list[Scenario]:
     ``paper``: the Fig. 8 style profile, all five stops scored.
     ``duty``: 24 seeded duty cycles (8 reduced), every stop scored, a third on a mismatched plant.
     """
+    if not isinstance(size, str) or size not in SIZES:
+        raise ValueError(f"size={size!r} is unknown; choose one of {', '.join(map(repr, SIZES))}")
     rng = np.random.default_rng(seed)
     n = 18 if size == "full" else 6
     if name == "paper":
@@ -116,6 +118,7 @@ def _duty_suite(rng: np.random.Generator, n: int) -> list[Scenario]:
 
 
 SUITES = ("paper", "settle", "robust", "duty")
+SIZES = ("full", "reduced")
 
 
 def _records_from_trajectory(
@@ -168,7 +171,14 @@ def evaluate(
     seed selects the scenario draw and the noise stream.
     """
     records: list[dict[str, Any]] = []
+    if not isinstance(size, str) or size not in SIZES:
+        raise ValueError(f"size={size!r} is unknown; choose one of {', '.join(map(repr, SIZES))}")
     seeds = list(seeds)
+    if not isinstance(suite, str):
+        suite = list(suite)
+        bad = [i for i, sc in enumerate(suite) if not isinstance(sc, Scenario)]
+        if bad:
+            raise ValueError(f"suite must be a suite name or a list of Scenario; entry {bad[0]} is {suite[bad[0]]!r}")
     is_policy = hasattr(policy_or_controller, "predict") and not isinstance(policy_or_controller, (str, Controller))
     cname = name or (
         _controller_name(policy_or_controller) if not isinstance(policy_or_controller, str) else policy_or_controller
@@ -248,6 +258,11 @@ def summarize(records: list[dict[str, Any]], by: str | None = None) -> list[dict
     if by not in groupers:
         raise ValueError(f"by={by!r} is unknown; choose None, 'approach' or 'distance'")
     key_of = groupers[by]
+    required = ("controller", "settling_time_s", "overshoot_mm", "iae_mm_s", "distance_mm")
+    for i, r in enumerate(records):
+        missing = [k for k in required if not isinstance(r, dict) or k not in r]
+        if missing:
+            raise ValueError(f"summarize: record {i} lacks {missing}; records come from evaluate()")
     out = []
     for c in dict.fromkeys(r["controller"] for r in records):
         mine = [r for r in records if r["controller"] == c]

@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from ._jit import kernel
-from ._validate import check_choice, check_int, check_range
+from ._validate import check_choice, check_int, check_range, store
 from .metrics import move_metrics
 from .references import Reference
 from .simulate import Trajectory, simulate_batch
@@ -110,15 +110,25 @@ class ILC:
 
     def __post_init__(self) -> None:
         o = "ILC"
-        check_choice(o, "base", self.base, ILC_BASES)
-        check_range(o, "gain_nm_mm", self.gain_nm_mm, 0.0, 100.0, unit="Nm/mm")
-        check_range(o, "d_gain_nm_s_mm", self.d_gain_nm_s_mm, 0.0, 1.0, unit="Nm·s/mm")
-        check_int(o, "lead_steps", self.lead_steps, 0, 100)
-        if not (isinstance(self.q_cutoff_hz, (int, float)) and self.q_cutoff_hz == math.inf):
-            check_range(o, "q_cutoff_hz", self.q_cutoff_hz, 0.0, 1000.0, low_open=True, unit="Hz (or inf)")
+        if not isinstance(self.base, str):
+            raise ValueError(f"ILC.base must be a controller name, got {self.base!r}")
+        store(self, "base", check_choice(o, "base", self.base, ILC_BASES))
+        store(self, "gain_nm_mm", check_range(o, "gain_nm_mm", self.gain_nm_mm, 0.0, 100.0, unit="Nm/mm"))
+        store(self, "d_gain_nm_s_mm", check_range(o, "d_gain_nm_s_mm", self.d_gain_nm_s_mm, 0.0, 1.0, unit="Nm·s/mm"))
+        store(self, "lead_steps", check_int(o, "lead_steps", self.lead_steps, 0, 100))
+        if (
+            isinstance(self.q_cutoff_hz, (int, float))
+            and not isinstance(self.q_cutoff_hz, bool)
+            and self.q_cutoff_hz == math.inf
+        ):
+            store(self, "q_cutoff_hz", math.inf)
+        else:
+            q = check_range(o, "q_cutoff_hz", self.q_cutoff_hz, 0.0, 1000.0, low_open=True, unit="Hz (or inf)")
+            store(self, "q_cutoff_hz", q)
         if self.window_before_stop_s is not None:
-            check_range(o, "window_before_stop_s", self.window_before_stop_s, 0.0, 10.0, unit="s (or None)")
-        check_range(o, "limit_nm", self.limit_nm, 0.0, 1.9, low_open=True, unit="Nm")
+            w = check_range(o, "window_before_stop_s", self.window_before_stop_s, 0.0, 10.0, unit="s (or None)")
+            store(self, "window_before_stop_s", w)
+        store(self, "limit_nm", check_range(o, "limit_nm", self.limit_nm, 0.0, 1.9, low_open=True, unit="Nm"))
 
     @property
     def name(self) -> str:
@@ -137,7 +147,22 @@ class ILC:
         return w
 
     def update(self, u: np.ndarray, error_mm: np.ndarray, reference: Reference) -> np.ndarray:
-        """The next repetition's feed-forward from this one's ``u`` and measured error."""
+        """The next repetition's feed-forward from this one's ``u`` and measured error (both
+        one value per step of ``reference``)."""
+        if not isinstance(reference, Reference):
+            raise ValueError(
+                f"ILC.update: reference must be a presliding_env.Reference, got {type(reference).__name__}"
+            )
+        n = reference.n_steps
+        u = np.asarray(u, dtype=np.float64)
+        error_mm = np.asarray(error_mm, dtype=np.float64)
+        for name, arr in (("u", u), ("error_mm", error_mm)):
+            if arr.shape != (n,):
+                raise ValueError(
+                    f"ILC.update: {name} must have shape ({n},) (one value per reference step), got {arr.shape}"
+                )
+            if not np.all(np.isfinite(arr)):
+                raise ValueError(f"ILC.update: {name} contains NaN or infinite values")
         ts = reference.dt
         a_q = 1.0 if self.q_cutoff_hz == math.inf else 1.0 - math.exp(-2.0 * math.pi * self.q_cutoff_hz * ts)
         out = np.empty_like(u)

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validate import check_range
+from ._validate import check_int, check_range, store
 from .params import AxisParams
 from .references import DEFAULT_SPEED_MM_S, Reference, settling_move
 
@@ -68,14 +68,30 @@ class MoveDistribution:
 
     def __post_init__(self) -> None:
         o = "MoveDistribution"
-        check_range(o, "min_distance_mm", self.min_distance_mm, 0.0, 1e4, low_open=True, unit="mm")
-        check_range(o, "max_distance_mm", self.max_distance_mm, self.min_distance_mm, 1e4, unit="mm")
-        check_range(o, "min_approach_mm", self.min_approach_mm, 0.0, 1e4, low_open=True, unit="mm")
-        check_range(o, "max_approach_mm", self.max_approach_mm, self.min_approach_mm, 1e4, unit="mm")
-        check_range(o, "margin_mm", self.margin_mm, 0.0, 1e4, unit="mm")
-        check_range(o, "speed_mm_s", self.speed_mm_s, 0.0, 1e5, low_open=True, unit="mm/s")
-        check_range(o, "dwell_s", self.dwell_s, 0.0, 1e4, unit="s")
-        check_range(o, "hold_s", self.hold_s, 0.0, 1e4, low_open=True, unit="s")
+        store(
+            self,
+            "min_distance_mm",
+            check_range(o, "min_distance_mm", self.min_distance_mm, 0.0, 1e4, low_open=True, unit="mm"),
+        )
+        store(
+            self,
+            "max_distance_mm",
+            check_range(o, "max_distance_mm", self.max_distance_mm, self.min_distance_mm, 1e4, unit="mm"),
+        )
+        store(
+            self,
+            "min_approach_mm",
+            check_range(o, "min_approach_mm", self.min_approach_mm, 0.0, 1e4, low_open=True, unit="mm"),
+        )
+        store(
+            self,
+            "max_approach_mm",
+            check_range(o, "max_approach_mm", self.max_approach_mm, self.min_approach_mm, 1e4, unit="mm"),
+        )
+        store(self, "margin_mm", check_range(o, "margin_mm", self.margin_mm, 0.0, 1e4, unit="mm"))
+        store(self, "speed_mm_s", check_range(o, "speed_mm_s", self.speed_mm_s, 0.0, 1e5, low_open=True, unit="mm/s"))
+        store(self, "dwell_s", check_range(o, "dwell_s", self.dwell_s, 0.0, 1e4, unit="s"))
+        store(self, "hold_s", check_range(o, "hold_s", self.hold_s, 0.0, 1e4, low_open=True, unit="s"))
 
     # -- placement and construction, shared by sample() and grid() --------------------------
     def start_window(
@@ -158,10 +174,16 @@ class MoveDistribution:
     ) -> list[SampledMove]:
         """Every distance × both directions × every approach history, random starts.
 
-        The approach is ``approach_mm`` long; starts keep the move (not the approach, which is
-        far shorter than the margin) inside the stroke.  Used by the benchmark's settle suite.
+        The approach is ``approach_mm`` long, at most ``margin_mm`` so that it stays on the
+        stroke; starts keep the move inside the stroke.  Used by the benchmark's settle suite.
         """
         axis = axis or AxisParams()
+        o = "MoveDistribution.grid"
+        approach_mm = check_range(o, "approach_mm", approach_mm, 0.0, self.margin_mm, unit="mm (at most margin_mm)")
+        lim = axis.stroke_max_mm - axis.stroke_min_mm - 2.0 * self.margin_mm
+        distances_mm = np.asarray(distances_mm, dtype=np.float64).ravel()
+        for d in distances_mm:
+            check_range(o, "distances_mm", d, 0.0, lim, low_open=True, unit="mm (the stroke less both margins)")
         out = []
         for d in distances_mm:
             for sign in (1.0, -1.0):
@@ -198,19 +220,33 @@ class DutyCycleDistribution:
 
     def __post_init__(self) -> None:
         o = "DutyCycleDistribution"
-        from ._validate import check_int
-
-        check_int(o, "min_moves", self.min_moves, 1, 100)
-        check_int(o, "max_moves", self.max_moves, self.min_moves, 100)
-        check_range(o, "min_distance_mm", self.min_distance_mm, 0.0, 1e4, low_open=True, unit="mm")
-        check_range(o, "max_distance_mm", self.max_distance_mm, self.min_distance_mm, 1e4, unit="mm")
-        check_range(o, "min_speed_mm_s", self.min_speed_mm_s, 0.0, 1e5, low_open=True, unit="mm/s")
-        check_range(o, "max_speed_mm_s", self.max_speed_mm_s, self.min_speed_mm_s, 1e5, unit="mm/s")
-        check_range(o, "min_dwell_s", self.min_dwell_s, 0.0, 100.0, unit="s")
-        check_range(o, "max_dwell_s", self.max_dwell_s, self.min_dwell_s, 100.0, unit="s")
-        check_range(o, "reversal_fraction", self.reversal_fraction, 0.0, 1.0)
-        check_range(o, "margin_mm", self.margin_mm, 0.0, 1e4, unit="mm")
-        check_range(o, "hold_s", self.hold_s, 0.0, 100.0, low_open=True, unit="s")
+        store(self, "min_moves", check_int(o, "min_moves", self.min_moves, 1, 100))
+        store(self, "max_moves", check_int(o, "max_moves", self.max_moves, self.min_moves, 100))
+        store(
+            self,
+            "min_distance_mm",
+            check_range(o, "min_distance_mm", self.min_distance_mm, 0.0, 1e4, low_open=True, unit="mm"),
+        )
+        store(
+            self,
+            "max_distance_mm",
+            check_range(o, "max_distance_mm", self.max_distance_mm, self.min_distance_mm, 1e4, unit="mm"),
+        )
+        store(
+            self,
+            "min_speed_mm_s",
+            check_range(o, "min_speed_mm_s", self.min_speed_mm_s, 0.0, 1e5, low_open=True, unit="mm/s"),
+        )
+        store(
+            self,
+            "max_speed_mm_s",
+            check_range(o, "max_speed_mm_s", self.max_speed_mm_s, self.min_speed_mm_s, 1e5, unit="mm/s"),
+        )
+        store(self, "min_dwell_s", check_range(o, "min_dwell_s", self.min_dwell_s, 0.0, 100.0, unit="s"))
+        store(self, "max_dwell_s", check_range(o, "max_dwell_s", self.max_dwell_s, self.min_dwell_s, 100.0, unit="s"))
+        store(self, "reversal_fraction", check_range(o, "reversal_fraction", self.reversal_fraction, 0.0, 1.0))
+        store(self, "margin_mm", check_range(o, "margin_mm", self.margin_mm, 0.0, 1e4, unit="mm"))
+        store(self, "hold_s", check_range(o, "hold_s", self.hold_s, 0.0, 100.0, low_open=True, unit="s"))
 
     def sample(self, rng: np.random.Generator, axis: AxisParams | None = None) -> Reference:
         from .references import ProfileBuilder

@@ -20,6 +20,7 @@ from .slots import pack_block
 AXIS_KINDS = ("two-mass", "rigid")
 FEEDBACK_SENSORS = ("motor", "table")
 MAX_NUT_OMEGA_H = 100.0  # largest nut-mode ω·h the two-mass integrator is allowed (see AxisParams)
+MAX_BEARING_OMEGA_H = 10.0  # largest ω·h of the bearings' presliding spring (see AxisParams)
 
 
 @dataclass(frozen=True)
@@ -117,6 +118,7 @@ class AxisParams:
             raise ValueError(f"{o}.friction_map must be a FrictionMap, got {type(self.friction_map).__name__}")
         if self.kind == "two-mass":
             self._check_nut_mode_resolved()
+        self._check_bearing_mode_resolved()
 
     def _check_nut_mode_resolved(self) -> None:
         """The sub-step must resolve the nut mode: ω·h ≤ MAX_NUT_OMEGA_H.
@@ -134,6 +136,25 @@ class AxisParams:
                 f"{omega:.3g} rad/s is too fast for substeps={self.substeps} (ω·h = {omega * h:.3g}; allowed ≤ "
                 f"{MAX_NUT_OMEGA_H:g}, where the integrator stays passive); use substeps ≥ {need}, "
                 "a softer screw or more inertia"
+            )
+
+    def _check_bearing_mode_resolved(self) -> None:
+        """The sub-step must resolve the bearings' presliding spring: ω_b·h ≤ MAX_BEARING_OMEGA_H,
+        ω_b = sqrt(bearing_stiffness / m), m the inertia the bearings hold (the motor's, or the
+        whole axis when rigid).  A rigid axis at bearing_stiffness 1e5 Nm/mm and one sub-step
+        (ω_b·h = 28) was reported to end with 0.005 Nm·mm more energy than the motor supplied; the
+        default axis has ω_b·h = 0.07."""
+        m = self.motor_inertia + (self.table_inertia if self.kind == "rigid" else 0.0)
+        omega = math.sqrt(self.bearing_stiffness / m)
+        h = self.control_period_s / self.substeps
+        if omega * h > MAX_BEARING_OMEGA_H:
+            need = math.ceil(omega * self.control_period_s / MAX_BEARING_OMEGA_H)
+            held = "motor_inertia + table_inertia" if self.kind == "rigid" else "motor_inertia"
+            fix = f"use substeps ≥ {need}, " if need <= 10000 else "use "
+            raise ValueError(
+                f"AxisParams: the bearings' presliding mode ω = sqrt(bearing_stiffness/({held})) = {omega:.3g} rad/s "
+                f"is too fast for substeps={self.substeps} (ω·h = {omega * h:.3g}; allowed ≤ {MAX_BEARING_OMEGA_H:g}); "
+                f"{fix}a softer bearing_stiffness or a larger {held.split(' ')[0]}"
             )
 
     @property

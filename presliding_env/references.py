@@ -12,10 +12,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._validate import check_range
+from ._validate import check_range, store
 
 DEFAULT_SPEED_MM_S = 500.0
 DEFAULT_TS = 5e-4
+MAX_REFERENCE_STEPS = 20_000_000  # 10,000 s at 500 µs, 160 MB of float64: the largest reference built
 
 
 @dataclass(frozen=True)
@@ -43,7 +44,7 @@ class Reference:
     measured: tuple[int, ...] = field(default_factory=tuple)
 
     def __post_init__(self) -> None:
-        check_range("Reference", "dt", self.dt, 1e-6, 1.0, unit="s")
+        store(self, "dt", check_range("Reference", "dt", self.dt, 1e-6, 1.0, unit="s"))
         x = np.asarray(self.x_ref_mm)
         if x.ndim != 1 or x.size < 1 or not np.issubdtype(x.dtype, np.number):
             raise ValueError(f"Reference.x_ref_mm must be a non-empty 1-D array of positions, got shape {x.shape}")
@@ -76,14 +77,25 @@ class ProfileBuilder:
 
     def __init__(self, start_mm: float, dt: float = DEFAULT_TS) -> None:
         self.dt = check_range("ProfileBuilder", "dt", dt, 1e-6, 1.0, unit="s")
-        self.x = float(start_mm)
+        self.x = check_range("ProfileBuilder", "start_mm", start_mm, -1e6, 1e6, unit="mm")
         self.samples: list[np.ndarray] = []
         self.moves: list[Move] = []
         self.n = 0
 
+    def _check_length(self, what: str, k: float) -> None:
+        """Refuse ``k`` more steps if the reference would grow past :data:`MAX_REFERENCE_STEPS`."""
+        if not self.n + k + 1 <= MAX_REFERENCE_STEPS:
+            raise ValueError(
+                f"ProfileBuilder.{what}: the reference would have {self.n + k + 1:.3g} steps; the limit is "
+                f"{MAX_REFERENCE_STEPS:,} ({MAX_REFERENCE_STEPS * self.dt:g} s at dt={self.dt:g} s): "
+                "use a shorter duration or a higher speed"
+            )
+
     def hold(self, duration_s: float) -> ProfileBuilder:
-        check_range("ProfileBuilder.hold", "duration_s", duration_s, 0.0, 1e4, unit="s")
-        k = int(round(duration_s / self.dt))
+        duration_s = check_range("ProfileBuilder.hold", "duration_s", duration_s, 0.0, 1e4, unit="s")
+        k_float = duration_s / self.dt
+        self._check_length("hold", k_float)
+        k = int(round(k_float))
         self.samples.append(np.full(k, self.x))
         self.n += k
         if self.moves and self.moves[-1].hold_end_step == self.moves[-1].end_step:
@@ -92,10 +104,14 @@ class ProfileBuilder:
         return self
 
     def move_to(self, target_mm: float, speed_mm_s: float = DEFAULT_SPEED_MM_S) -> ProfileBuilder:
-        check_range("ProfileBuilder.move_to", "speed_mm_s", speed_mm_s, 0.0, 1e5, low_open=True, unit="mm/s")
-        target = float(target_mm)
+        o = "ProfileBuilder.move_to"
+        speed_mm_s = check_range(o, "speed_mm_s", speed_mm_s, 0.0, 1e5, low_open=True, unit="mm/s")
+        target = check_range(o, "target_mm", target_mm, -1e6, 1e6, unit="mm")
         dist = target - self.x
-        n_ramp = max(1, math.ceil(abs(dist) / (speed_mm_s * self.dt)))
+        per_step = speed_mm_s * self.dt
+        ratio = 0.0 if dist == 0.0 else (abs(dist) / per_step if per_step > 0.0 else math.inf)
+        self._check_length("move_to", ratio)
+        n_ramp = max(1, math.ceil(ratio))
         # k-th ramp sample at t = k·dt after the ramp start, clipped at the target
         k = np.arange(1, n_ramp + 1)
         ramp = self.x + np.sign(dist) * np.minimum(k * speed_mm_s * self.dt, abs(dist))

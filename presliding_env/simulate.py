@@ -11,10 +11,10 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numba import njit, prange
+from numba import prange
 
 from . import layout as L
-from ._jit import kernel
+from ._jit import kernel, parallel_kernel
 from ._validate import check_range
 from .control import Controller, make_controller
 from .friction import FrictionParams
@@ -59,7 +59,7 @@ def run_episode(s, p, x_ref, u_residual, noise, rec) -> None:
         record_controller(s, rec, k, u)
 
 
-@njit(cache=True, parallel=True)
+@parallel_kernel
 def run_episode_batch(states, params, x_ref, u_residual, noise, rec) -> None:
     """Batched :func:`run_episode` over rows (prange): states[b], params[b], x_ref[b], …"""
     for b in prange(states.shape[0]):
@@ -212,6 +212,9 @@ def simulate_batch(
     from the returned trajectories).  ``residuals_nm``: one torque array per episode (its
     reference's length), added to the controller output as in :func:`simulate`.
     """
+    if not isinstance(references, (list, tuple)):
+        raise ValueError(f"simulate_batch: references must be a list of Reference, got {type(references).__name__}")
+    references = list(references)
     nb = len(references)
     if nb == 0:
         raise ValueError("simulate_batch: references is empty; pass at least one Reference")

@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 
 import presliding_env as pe
 from presliding_env.envs.axis_env import PreslidingAxisEnv
+from presliding_env.ilc import ILC
 
 FUZZ = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 floats = st.one_of(
@@ -107,3 +108,70 @@ def test_friction_dict_fuzz_of_each_model(model):
         assert np.all(np.isfinite(tr.data))
 
     check()
+
+
+# -- the doors of the reliability round: kernels fed any lengths, references of any size ------
+lengths = st.integers(0, 3000)
+
+
+@FUZZ
+@given(lengths, lengths, st.floats(0.01, 0.3))
+def test_ilc_update_raises_or_returns_one_value_per_step(n_u, n_e, hold_s):
+    ref = pe.settling_move(0.1, hold_s=hold_s)
+    try:
+        out = ILC().update(np.zeros(n_u), np.zeros(n_e), ref)
+    except ValueError as exc:
+        assert "must have shape" in str(exc)
+        assert (n_u, n_e) != (ref.n_steps, ref.n_steps)
+        return
+    assert out.shape == (ref.n_steps,) and np.all(np.isfinite(out))
+
+
+@FUZZ
+@given(st.integers(1, 3), st.integers(0, 3000), st.integers(1, 14))
+def test_vector_env_record_raises_or_records(n_envs, rows, cols):
+    from presliding_env.envs.vector_env import PreslidingAxisVectorEnv
+
+    venv = PreslidingAxisVectorEnv(n_envs, hold_s=0.02, max_distance_mm=0.5)
+    venv.reset(seed=0)
+    venv.record = np.zeros((n_envs, rows, cols))
+    try:
+        for _ in range(5):
+            venv.step(np.zeros((n_envs, 1)))
+    except ValueError as exc:
+        assert "record must be" in str(exc)
+        return
+    assert np.all(np.isfinite(venv.record))
+
+
+@FUZZ
+@given(floats, floats, floats)
+def test_profile_builder_raises_or_builds_a_bounded_finite_reference(target, speed, hold):
+    from presliding_env.references import MAX_REFERENCE_STEPS, ProfileBuilder
+
+    try:
+        ref = ProfileBuilder(0.0).move_to(target, speed).hold(hold).build()
+    except ValueError as exc:
+        assert any(w in str(exc) for w in ("target_mm", "speed_mm_s", "duration_s", "limit is")), str(exc)
+        return
+    assert ref.n_steps <= MAX_REFERENCE_STEPS and np.all(np.isfinite(ref.x_ref_mm))
+
+
+@FUZZ
+@given(
+    st.sampled_from(["batch_size", "gamma", "tau", "learning_rate", "train_freq", "buffer_size", "gradient_steps"]),
+    st.one_of(floats, st.integers(-10, 10**21), st.text(max_size=5), st.lists(st.integers(-2, 3), max_size=3)),
+)
+def test_hyperparameter_values_raise_a_config_error_or_build(key, value):
+    pytest.importorskip("stable_baselines3")
+    import yaml
+
+    from agents.config import ConfigError, check_buildable, load_config
+    from agents.train import _materialize
+
+    text = f"{key}={yaml.safe_dump(value, default_flow_style=True).strip().removesuffix('...').strip()}"
+    try:
+        _, hp = load_config("sac", "PreslidingAxis-v0", [text])
+        check_buildable("sac", hp, _materialize)
+    except ConfigError:
+        return

@@ -160,7 +160,18 @@ class PreslidingAxisEnv(gym.Env):
         if unknown:
             raise ValueError(f"reset options {sorted(unknown)} are unknown; known: {', '.join(RESET_OPTIONS)}")
         if "scenario" in options:  # benchmark harness: exact scenario
+            from ..benchmark import Scenario
+
             sc = options["scenario"]
+            if not isinstance(sc, Scenario):
+                raise ValueError(
+                    f"reset options: scenario must be a presliding_env.benchmark.Scenario, got {type(sc).__name__}"
+                )
+            others = sorted(set(options) - {"scenario"})
+            if others:
+                raise ValueError(
+                    f"reset options: scenario fixes the plant and the reference; {others} cannot go with it"
+                )
             axis, friction, sensors, ref = sc.axis, sc.friction, sc.sensors, sc.reference
             params_info = {"axis": axis.to_dict(), "friction": friction.to_dict(), "sensors": sensors.to_dict()}
         else:
@@ -168,12 +179,21 @@ class PreslidingAxisEnv(gym.Env):
                 self.np_random, self.axis, self.friction, self.sensors, options.get("params")
             )
             ref = self._draw_reference(options)
-        self._begin_episode(build_params(axis, friction, sensors, self.controller), ref, params_info)
+        if abs(ref.dt - axis.control_period_s) > 1e-12:
+            raise ValueError(
+                f"reset options: axis.control_period_s={axis.control_period_s:g} s differs from the reference's "
+                f"dt={ref.dt:g} s; the env's references are sampled at {ref.dt:g} s"
+            )
+        self._begin_episode(build_params(axis, friction, sensors, self.controller), ref, params_info, axis)
         return self.episode.obs.astype(np.float32), self._info(-1)
 
-    def _begin_episode(self, p: np.ndarray, ref: Reference, params_info: dict[str, Any] | None = None) -> None:
+    def _begin_episode(
+        self, p: np.ndarray, ref: Reference, params_info: dict[str, Any] | None = None, axis: AxisParams | None = None
+    ) -> None:
+        # the whole-torque action scales by this episode's torque limit (a replayed plant may have its own)
+        scale = self.torque_scale if axis is None or self.controller.name != "none" else axis.torque_limit_nm
         scalars = new_episode_array(
-            self.torque_scale, self.w_action, self.w_rate, self.privileged, self.w_overshoot, self.symlog_at
+            scale, self.w_action, self.w_rate, self.privileged, self.w_overshoot, self.symlog_at
         )
         self.episode = Episode.new(p, ref, self.np_random, self.n_obs, scalars, params_info)
         self._distance = float(self.episode.move.distance_mm)
@@ -236,8 +256,17 @@ def action_value(action: Any) -> float:
     except (TypeError, ValueError):
         a = math.nan
     if not math.isfinite(a):
-        raise ValueError(f"action must be one finite value in [-1, 1], got {action!r}")
+        raise ValueError(f"action must be one finite value in [-1, 1], got {describe_value(action)}")
     return a
+
+
+def describe_value(value: Any, width: int = 80) -> str:
+    """A one-line description of a value for an error message (arrays by shape and a few entries)."""
+    if isinstance(value, np.ndarray):
+        head = np.array2string(value.reshape(-1)[:4], separator=", ").replace("\n", "")
+        return f"array of shape {value.shape} ({value.dtype}), starting {head}"
+    text = " ".join(repr(value).split())
+    return text if len(text) <= width else text[: width - 1] + "…"
 
 
 PreslidingAxisEnv.__doc__ = (PreslidingAxisEnv.__doc__ or "").replace(

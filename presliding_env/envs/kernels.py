@@ -12,11 +12,11 @@ reference of an episode is ``x_ref`` (padded with ``REF_PAD`` copies of the last
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import prange
 
 from .. import detmath
 from .. import layout as L
-from .._jit import kernel
+from .._jit import kernel, parallel_kernel
 from ..friction.dispatch import friction_presliding
 from ..loop import closed_loop_step
 from ..metrics import BAND_MM
@@ -174,7 +174,7 @@ def _step_row(b, states, params, x_ref, v_ref, noise, ep, actions, obs, rewards,
     ref_done[b] = d
 
 
-@njit(cache=True, parallel=True)
+@parallel_kernel
 def vector_step(
     states, params, x_ref, v_ref, noise, ep, actions, active, obs, rewards, terminated, ref_done, rec, record
 ):

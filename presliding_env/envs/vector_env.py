@@ -26,6 +26,9 @@ from .kernels import EP_K, N_EP, REF_PAD, vector_step, vector_step_serial
 PARALLEL_MIN_ENVS = 64  # below this, one thread is faster than numba's parallel loop
 
 
+MAX_NUM_ENVS = 65_536  # each sub-env holds its own env object and episode arrays
+
+
 class PreslidingAxisVectorEnv(VectorEnv):
     """``num_envs`` copies of :class:`PreslidingAxisEnv` stepped together in numba.
 
@@ -49,7 +52,7 @@ class PreslidingAxisVectorEnv(VectorEnv):
         parallel: bool | None = None,
         **env_kwargs: Any,
     ) -> None:
-        self.num_envs = check_int("PreslidingAxisVectorEnv", "num_envs", num_envs, 1, 1_000_000)
+        self.num_envs = check_int("PreslidingAxisVectorEnv", "num_envs", num_envs, 1, MAX_NUM_ENVS)
         if max_episode_steps is not None:
             check_int("PreslidingAxisVectorEnv", "max_episode_steps", max_episode_steps, 1, 10**9)
         self.max_episode_steps = max_episode_steps
@@ -91,6 +94,8 @@ class PreslidingAxisVectorEnv(VectorEnv):
         self._step_k = np.zeros(n)
         self._distance = np.zeros(n)
         self.record: np.ndarray | None = None  # (n, steps, N_REC) when recording (benchmark)
+        self._rows_needed = np.zeros(n, dtype=np.int64)  # each sub-env's reference length
+        self._was_reset = False
 
     # -- episode set-up -----------------------------------------------------------------------
     def _ensure_width(self, width: int) -> None:
@@ -124,6 +129,7 @@ class PreslidingAxisVectorEnv(VectorEnv):
         _, info = e.reset(seed=seed, options=options)
         e.episode.move_into(self._states[i], self._params[i], self._ep[i], self._obs[i])
         self._distance[i] = e.episode.move.distance_mm
+        self._rows_needed[i] = e.episode.reference.n_steps
         self._elapsed[i] = 0
         if e.episode.x_ref.size > self._width:
             self._ensure_width(e.episode.x_ref.size + REF_PAD)
@@ -156,11 +162,27 @@ class PreslidingAxisVectorEnv(VectorEnv):
         self._truncated[mask] = False
         self._autoreset[mask] = False
         self._step_k[mask] = -1.0
+        self._was_reset = True
         info = self._info(mask)
         return self._obs.astype(np.float32), info
 
     # -- stepping -------------------------------------------------------------------------------
+    def _check_record(self, need: int) -> None:
+        """The kernel writes row k (the step each sub-env is at) into ``record``: it must have the
+        rows (``need`` = the largest such k + 1) and the layout the kernel assumes."""
+        r, n = self.record, self.num_envs
+        ok = isinstance(r, np.ndarray) and r.dtype == np.float64 and r.ndim == 3 and r.flags.c_contiguous
+        if not ok or r is None or r.shape[0] != n or r.shape[1] < need or r.shape[2] != N_REC:
+            got = f"{r.dtype} array of shape {r.shape}" if isinstance(r, np.ndarray) else type(r).__name__
+            raise ValueError(
+                f"record must be a C-contiguous float64 array of shape ({n}, ≥{need}, {N_REC}) (num_envs, the steps "
+                f"to record, columns), e.g. np.zeros(({n}, {int(self._rows_needed.max())}, {N_REC})) for whole "
+                f"episodes; got {got}"
+            )
+
     def step(self, actions):
+        if not self._was_reset:
+            raise RuntimeError("step() before reset(): call reset() first")
         a = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, -1)
         if a.shape[1] != 1 or not np.all(np.isfinite(a)):
             raise ValueError(f"actions must be {self.num_envs} finite values in [-1, 1], got shape {np.shape(actions)}")
@@ -175,6 +197,8 @@ class PreslidingAxisVectorEnv(VectorEnv):
         self._step_k = np.where(resetting, -1.0, self._ep[:, EP_K])
         if self.autoreset_mode == AutoresetMode.DISABLED:  # finished episodes stay frozen until reset
             self._active &= ~(self._terminated | self._truncated)
+        if self.record is not None:
+            self._check_record(int(self._ep[:, EP_K].max()) + 1)
         rec = self.record if self.record is not None else self._no_rec
         self._kernel(
             self._states,
