@@ -327,6 +327,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     from .model_io import AgentLoadError
+    from .sweep import SweepIncomplete
     from .train import TrainingInterrupted
 
     try:
@@ -340,6 +341,9 @@ def main(argv: list[str] | None = None) -> int:
     except (ConfigError, AgentLoadError, FileNotFoundError, FileExistsError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except SweepIncomplete as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
     except OSError as exc:  # disk full, read-only file system, a name too long, a folder where a file goes
         print(f"error: {exc}", file=sys.stderr)
         return 1

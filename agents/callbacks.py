@@ -124,7 +124,7 @@ class SettlingEvalCallback(BaseCallback):
         if frozen is not None:
             frozen.venv = None  # type: ignore[assignment]
             frozen.training = False
-        policy = FrozenPolicy(self.model, frozen, self.policy_env_kwargs, "agent")
+        policy = FrozenPolicy(self.model, frozen, self.policy_env_kwargs, "agent", torch_threads=None)
         records, per_suite = evaluate_suites(policy, self.suites, self.seed)
         summary = summarize(records)[0]
         episodes = list(self.model.ep_info_buffer or [])

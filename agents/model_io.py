@@ -68,11 +68,19 @@ class FrozenPolicy:
     (float64, the same bits on every CPU; weights copied now); a network it cannot express
     falls back to SB3's float32 ``predict`` with a warning.  ``numerics="torch"`` always runs
     SB3's ``predict`` (results may differ in the last bits between CPUs).  :attr:`numerics`
-    says which one runs: ``"float64-exact"`` or ``"torch-float32"``.
+    says which one runs: ``"float64-exact"`` or ``"torch-float32"``.  When torch runs the policy,
+    ``torch_threads`` (default 1; None leaves torch's setting) sets torch's thread count: for these
+    small networks one thread is much faster than torch's default pool.
     """
 
     def __init__(
-        self, model: Any, normalizer: Any, env_kwargs: dict[str, Any], name: str, numerics: str = "exact"
+        self,
+        model: Any,
+        normalizer: Any,
+        env_kwargs: dict[str, Any],
+        name: str,
+        numerics: str = "exact",
+        torch_threads: int | None = 1,
     ) -> None:
         if numerics not in NUMERICS:
             raise ValueError(f"numerics={numerics!r} is unknown; choose one of {', '.join(map(repr, NUMERICS))}")
@@ -95,6 +103,10 @@ class FrozenPolicy:
                     f"{name}: {exc}; running SB3's float32 predict, whose results may differ between CPUs",
                     stacklevel=2,
                 )
+        if self._exact is None and torch_threads is not None:
+            import torch
+
+            torch.set_num_threads(torch_threads)  # small nets: one thread was 23x faster to evaluate on 2 cores
 
     def normalize_obs(self, obs: np.ndarray) -> np.ndarray:
         if self.normalizer is None:
@@ -110,12 +122,20 @@ class FrozenPolicy:
 class Agent(FrozenPolicy):
     """A trained residual policy loaded from a run or zoo directory, with its config."""
 
-    def __init__(self, model: Any, normalizer: Any, config: dict[str, Any], name: str, numerics: str = "exact") -> None:
+    def __init__(
+        self,
+        model: Any,
+        normalizer: Any,
+        config: dict[str, Any],
+        name: str,
+        numerics: str = "exact",
+        torch_threads: int | None = 1,
+    ) -> None:
         self.config = config
         self.env_id = config["env_id"]
         merged = {**_registered_kwargs(self.env_id), **config.get("env_kwargs", {})}
         kwargs = {k: v for k, v in merged.items() if k in POLICY_ENV_KEYS}
-        super().__init__(model, normalizer, kwargs, name, numerics)
+        super().__init__(model, normalizer, kwargs, name, numerics, torch_threads)
 
 
 def _registered_kwargs(env_id: str) -> dict[str, Any]:
@@ -147,12 +167,13 @@ def load_agent(
     env_id: str | None = None,
     prefer_best: bool = True,
     numerics: str = "exact",
+    torch_threads: int | None = 1,
 ) -> Agent:
     """Load a run or zoo directory (or a model zip next to its config.json) as an :class:`Agent`.
 
     ``env_id``, if given, must match the env the model was trained on.  ``numerics``: how
     actions are computed (:class:`FrozenPolicy`): ``"exact"`` (float64, the same on every
-    CPU) or ``"torch"`` (SB3's float32 ``predict``).
+    CPU) or ``"torch"`` (SB3's float32 ``predict``, run with ``torch_threads`` threads).
     """
     if numerics not in NUMERICS:
         raise AgentLoadError(f"numerics={numerics!r} is unknown; choose one of {', '.join(map(repr, NUMERICS))}")
@@ -213,7 +234,7 @@ def load_agent(
                 f"{vn_file}: statistics of {normalizer.mean.shape} observations, "
                 f"the env gives {env.observation_space.shape}"
             )
-    return Agent(model, normalizer, config, name or config.get("name") or run_dir.name, numerics)
+    return Agent(model, normalizer, config, name or config.get("name") or run_dir.name, numerics, torch_threads)
 
 
 def _check_spaces(model: Any, env: Any, model_file: Path) -> None:

@@ -51,10 +51,14 @@ def _settling_ms(summary: dict[str, Any]) -> float:
 
 def _train_trial(config: dict[str, Any]) -> None:
     """Ray Tune function trainable: one agents.train run, reporting every evaluation."""
+    import numba
     from ray import tune
 
     from .safe_io import read_jsonl
     from .train import train
+
+    # the trial's vector env steps in as many numba threads as the trial has CPUs (serial for one)
+    numba.set_num_threads(max(1, min(int(config.get("cpus", 1)), numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
 
     out = Path(config["run_dir"])
     resume = (out / "config.json").exists()
@@ -117,6 +121,7 @@ def run_sweep(
     _init_ray(address)
     pairs = [(a, s) for a in algos for s in seeds]
     space = {
+        "cpus": cpus_per_trial,
         "pair": tune.grid_search([f"{a}:{s}" for a, s in pairs]),
         "env_id": env_id,
         "timesteps": timesteps,
@@ -136,6 +141,10 @@ def run_sweep(
         if r.error:
             print(f"trial {r.config.get('pair')} failed: {r.error}")
     return [out / f"{a}-seed{s}" for a, s in pairs]
+
+
+class SweepIncomplete(RuntimeError):
+    """A sweep or tune ended without the results it reports (interrupted, or its trials failed)."""
 
 
 def validate_trial_settings(algo: str, env_id: str, hyperparams: list[str] | None) -> None:
@@ -190,14 +199,20 @@ def run_tune(
     from ray.tune.schedulers import ASHAScheduler
     from ray.tune.search.optuna import OptunaSearch
 
-    from .config import load_config
+    from .config import ConfigError, load_config
 
     validate_trial_settings(algo, env_id, hyperparams)
+    run, _ = load_config(algo, env_id, hyperparams)
+    eval_every = run["eval_freq"]
+    if timesteps < eval_every:
+        raise ConfigError(
+            f"--timesteps {timesteps} is below the config's eval_freq {eval_every}: a trial would end before its "
+            f"first evaluation, whose median settling time is what tune minimises; use --timesteps ≥ {eval_every} "
+            f"or --hyperparams eval_freq=N with N ≤ {timesteps}"
+        )
     out = Path(out).resolve()
     out.mkdir(parents=True, exist_ok=True)
     _init_ray(address)
-    run, _ = load_config(algo, env_id, hyperparams)
-    eval_every = run["eval_freq"]
     fixed = list(hyperparams or [])
     space = {
         **search_space(algo),
@@ -206,6 +221,7 @@ def run_tune(
         "timesteps": timesteps,
         "out": str(out),
         "seed": seed,
+        "cpus": cpus_per_trial,
     }
 
     def trainable(config: dict[str, Any]) -> None:
@@ -221,6 +237,12 @@ def run_tune(
     )  # fmt: skip
     tuner = _tuner(trainable, out / "ray", "tune", space, tune_config, cpus_per_trial)
     results = tuner.fit()
+    scored = [r for r in results if r.metrics and r.metrics.get("median_settling_ms") is not None]
+    if not scored:
+        raise SweepIncomplete(
+            f"no trial of {out} has reported an evaluation yet (interrupted, or every trial failed: errors above); "
+            f"run the same command again to resume the unfinished trials"
+        )
     best = results.get_best_result(metric="median_settling_ms", mode="min")
     best_cfg = {k: best.config[k] for k in search_space(algo)}
     summary = {

@@ -41,6 +41,7 @@ from .safe_io import (
 )
 
 OFF_POLICY = ("sac", "td3", "tqc", "crossq")
+VECTOR_ENV_KEYS = ("parallel", "threads")  # env kwargs of the native vector env, not of each sub-env
 
 
 class TrainingInterrupted(Exception):
@@ -99,11 +100,17 @@ def check_env_kwargs(env_id: str, run: dict[str, Any]) -> None:
     if key not in gym.registry:
         raise ConfigError(f"--env {env_id!r} is not a registered presliding_env id")
     known = set(inspect.signature(PreslidingAxisEnv.__init__).parameters) - {"self"}
-    unknown = sorted(set(run["env_kwargs"]) - known)
+    unknown = sorted(set(run["env_kwargs"]) - known - set(VECTOR_ENV_KEYS))
     if unknown:
-        raise ConfigError(f"--env-kwargs {unknown} unknown; known: {', '.join(sorted(known))}")
+        raise ConfigError(f"--env-kwargs {unknown} unknown; known: {', '.join(sorted(known | set(VECTOR_ENV_KEYS)))}")
+    single = {k: v for k, v in run["env_kwargs"].items() if k not in VECTOR_ENV_KEYS}
+    vector = {k: v for k, v in run["env_kwargs"].items() if k in VECTOR_ENV_KEYS}
     try:
-        PreslidingAxisEnv(**{**gym.spec(key).kwargs, **run["env_kwargs"]})
+        PreslidingAxisEnv(**{**gym.spec(key).kwargs, **single})
+        if vector:
+            from presliding_env.envs.vector_env import PreslidingAxisVectorEnv
+
+            PreslidingAxisVectorEnv(1, hold_s=0.05, **vector)
     except (ValueError, TypeError) as exc:
         raise ConfigError(f"--env-kwargs: {exc}") from None
 

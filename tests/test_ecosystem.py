@@ -28,6 +28,27 @@ def test_rl_zoo_trains_every_shipped_config(config, tmp_path):
     assert list((tmp_path / "logs" / config.stem).glob("PreslidingAxis-v0_*/PreslidingAxis-v0.zip"))
 
 
+def test_rl_zoo_evaluates_on_the_training_env_with_the_readme_form(tmp_path):
+    """With ``--eval-env-kwargs`` repeating the entry's env_kwargs (README), Zoo's evaluation
+    env is the training env: the PPO duty recipe (symlog observation, 9 entries) evaluates
+    instead of failing on a 7-entry evaluation env."""
+    pytest.importorskip("rl_zoo3")
+    import yaml
+
+    config = ROOT / "agents" / "configs" / "ppo.yml"
+    kwargs = yaml.safe_load(config.read_text())["PreslidingAxisDuty-v0"]["env_kwargs"]
+    cmd = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "PreslidingAxisDuty-v0",
+           "--gym-packages", "presliding_env", "--conf-file", str(config), "-n", "1024", "--eval-freq", "512",
+           "--eval-episodes", "1", "-f", str(tmp_path / "logs"), "--seed", "0",
+           "--hyperparams", "n_envs:2", "n_steps:256", "batch_size:128",
+           "--eval-env-kwargs", *(f"{k}:{v!r}" for k, v in kwargs.items())]  # fmt: skip
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    r = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, env=env, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert f"eval_env_kwargs={kwargs}" in r.stdout
+    assert "Eval num_timesteps=1024" in r.stdout
+
+
 @pytest.mark.parametrize("config", CONFIGS, ids=lambda p: p.stem)
 def test_agents_reads_the_same_configs_with_the_same_meaning(config):
     pytest.importorskip("stable_baselines3")

@@ -1,7 +1,10 @@
-"""The README's Python examples run as written (the SB3 training snippet with fewer steps)."""
+"""The README's Python examples run as written, each as a script (the SB3 training snippet with fewer steps)."""
 
+import os
 import pathlib
 import re
+import subprocess
+import sys
 
 import pytest
 
@@ -10,12 +13,21 @@ BLOCKS = re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
 
 
 @pytest.mark.parametrize("index", range(len(BLOCKS)))
-def test_readme_python_block_runs(index):
+def test_readme_python_block_runs_as_a_script(index, tmp_path):
+    """Each block saved to a file and run as ``python block.py``, as a reader would paste it
+    (a block that starts worker processes needs its ``__main__`` guard to pass here)."""
     code = BLOCKS[index]
-    if "stable_baselines3" in code:
-        pytest.importorskip("stable_baselines3")
-        code = code.replace("100_000", "8192")
-    exec(compile(code, f"README block {index}", "exec"), {})
+    for module in ("stable_baselines3", "torchrl", "tianshou"):
+        if module in code:
+            pytest.importorskip(module)
+    code = code.replace("100_000", "8192")  # the SB3 snippet's training, shortened
+    script = tmp_path / f"readme_block_{index}.py"
+    script.write_text(code)
+    env = {**os.environ, "PYTHONPATH": str(README.parent)}
+    r = subprocess.run(
+        [sys.executable, str(script)], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600
+    )
+    assert r.returncode == 0, r.stderr[-3000:]
 
 
 def test_ci_runs_the_readme_test_command_verbatim():

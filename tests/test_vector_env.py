@@ -71,8 +71,9 @@ def test_same_step_autoreset_reports_final_obs():
     for _ in range(5):
         obs, _, term, trunc, info = env.step(np.zeros((2, 1), np.float32))
     assert trunc.all() and not term.any()
-    assert info["final_obs"].shape == (2, 7) and info["_final_obs"].all()
-    assert not np.array_equal(info["final_obs"], obs)  # obs is already the new episode's first
+    assert info["final_obs"].dtype == object and info["final_obs"].shape == (2,) and info["_final_obs"].all()
+    assert all(o.shape == (7,) and o.dtype == np.float32 for o in info["final_obs"])
+    assert not np.array_equal(np.stack(info["final_obs"]), obs)  # obs is already the new episode's first
     obs2, _, _, trunc2, _ = env.step(np.zeros((2, 1), np.float32))
     assert not trunc2.any()
 
@@ -210,3 +211,65 @@ def test_vector_trajectory_is_public_and_matches_the_single_env():
     assert vec.elapsed_steps.tolist() == [50, 50]
     with pytest.raises(ValueError, match="record"):
         PreslidingAxisVectorEnv(num_envs=1).trajectory(0)
+
+
+def test_same_step_final_obs_and_final_info_containers_are_sync_vector_envs():
+    """Containers as gymnasium's SyncVectorEnv builds them when only some sub-envs finish:
+    final_obs an object array with None for the others, final_info rows zero for the others."""
+    kw = dict(max_episode_steps=4, autoreset_mode="SameStep")
+    ours = PreslidingAxisVectorEnv(num_envs=2, **kw)
+    sync = gym.vector.SyncVectorEnv(
+        [lambda s=s: gym.make("PreslidingAxis-v0", max_episode_steps=s) for s in (4, 6)], autoreset_mode="SameStep"
+    )
+    ours._limit = np.array([4, 6])  # the second sub-env runs longer, like the second SyncVectorEnv env
+    ours.reset(seed=0)
+    sync.reset(seed=0)
+    for _ in range(4):
+        *_, info = ours.step(np.zeros((2, 1), np.float32))
+        *_, sinfo = sync.step(np.zeros((2, 1), np.float32))
+    assert info["final_obs"].dtype == sinfo["final_obs"].dtype == object
+    assert info["final_obs"][1] is None and sinfo["final_obs"][1] is None
+    np.testing.assert_array_equal(info["final_obs"][0], sinfo["final_obs"][0])
+    for key in ("distance_mm", "in_band", "error_mm"):
+        np.testing.assert_array_equal(info["final_info"][key], sinfo["final_info"][key])
+        np.testing.assert_array_equal(info["final_info"]["_" + key], sinfo["final_info"]["_" + key])
+
+
+def test_threads_follow_the_cpus_and_the_default_adapts_without_changing_results():
+    import os
+
+    from presliding_env.envs.vector_env import ADAPT_EVERY, PROBE_STEPS, default_threads, usable_cpus
+
+    assert usable_cpus() == len(os.sched_getaffinity(0)) and 1 <= default_threads() <= usable_cpus()
+    assert not PreslidingAxisVectorEnv(64, threads=1).parallel  # one thread: serial by default
+    assert PreslidingAxisVectorEnv(8, parallel=True).parallel and not PreslidingAxisVectorEnv(8).parallel
+    with pytest.raises(ValueError, match="threads"):
+        PreslidingAxisVectorEnv(4, threads=0)
+    if default_threads() < 2:
+        pytest.skip("one usable CPU: the default never adapts")
+    auto = PreslidingAxisVectorEnv(64, randomize="wide", hold_s=0.05)
+    serial = PreslidingAxisVectorEnv(64, parallel=False, randomize="wide", hold_s=0.05)
+    auto.reset(seed=3)
+    serial.reset(seed=3)
+    modes = set()
+    rng = np.random.default_rng(0)
+    for _ in range(ADAPT_EVERY + 2 * PROBE_STEPS + 2):
+        a = rng.uniform(-1, 1, (64, 1)).astype(np.float32)
+        o1, r1, *_ = auto.step(a)
+        o2, r2, *_ = serial.step(a)
+        modes.add(auto.parallel)
+        assert np.array_equal(o1, o2) and np.array_equal(r1, r2)
+    assert modes == {True, False}  # both kernels were timed
+
+
+def test_render_returns_a_snapshot():
+    venv = PreslidingAxisVectorEnv(2, render_mode="rgb_array", max_episode_steps=30, hold_s=0.05)
+    venv.reset(seed=0)
+    for _ in range(10):
+        venv.step(np.zeros((2, 1), np.float32))
+    frames = venv.render()
+    now = [frames[0].copy(), frames[1].copy()]
+    for _ in range(25):  # past the episode end: both sub-envs reset and start over
+        venv.step(np.ones((2, 1), np.float32))
+    assert np.array_equal(frames[0], now[0]) and np.array_equal(frames[1], now[1])
+    assert not np.array_equal(venv.render()[0], now[0])

@@ -9,21 +9,43 @@ reproduces ``PreslidingAxisEnv`` reset with seed ``s + i`` exactly (tested in lo
 
 from __future__ import annotations
 
+import os
+import time
+import weakref
 from collections.abc import Sequence
 from typing import Any
 
+import numba
 import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from .. import layout as L
-from .._validate import check_int
+from .._validate import check_bool, check_int
 from ..simulate import N_REC, Trajectory
 from .axis_env import PreslidingAxisEnv
 from .episode import step_info
 from .kernels import EP_K, N_EP, REF_PAD, vector_step, vector_step_serial
 
 PARALLEL_MIN_ENVS = 64  # below this, one thread is faster than numba's parallel loop
+ADAPT_EVERY = 1024  # steps between two timings of the threaded and the serial kernel (parallel=None)
+PROBE_STEPS = 8  # steps each kernel is timed for
+
+
+def usable_cpus() -> int:
+    """CPUs this process may run on: its affinity mask (taskset, cgroup cpusets, a scheduler's
+    pinning), else ``os.cpu_count()``."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def default_threads() -> int:
+    """numba threads a vector env uses unless told: the process's CPUs, capped by numba's
+    thread setting (``NUMBA_NUM_THREADS``, or ``numba.set_num_threads`` before the env is made,
+    as ``agents sweep`` does with ``--cpus-per-trial``)."""
+    return max(1, min(usable_cpus(), numba.get_num_threads()))
 
 
 MAX_NUM_ENVS = 65_536  # each sub-env holds its own env object and episode arrays
@@ -32,8 +54,12 @@ MAX_NUM_ENVS = 65_536  # each sub-env holds its own env object and episode array
 class PreslidingAxisVectorEnv(VectorEnv):
     """``num_envs`` copies of :class:`PreslidingAxisEnv` stepped together in numba.
 
-    ``max_episode_steps`` truncates like gymnasium's TimeLimit.  ``parallel`` (default: from
-    64 envs on) steps the rows in numba threads.  ``autoreset_mode`` is
+    ``max_episode_steps`` truncates like gymnasium's TimeLimit.  ``parallel`` steps the rows in
+    ``threads`` numba threads (default :func:`default_threads`: the CPUs this process may use);
+    by default (``None``) it is on from 64 envs when more than one thread is available (off for a
+    process pinned to one CPU or a Ray trial of one CPU), and every 1024 steps both kernels are
+    timed for 8 steps each and the faster one is kept (under a competing job the threaded one
+    can be many times slower); the results are the same bits either way.  ``autoreset_mode`` is
     ``"NextStep"`` (gymnasium default), ``"SameStep"`` (``final_obs`` / ``final_info`` in info,
     used by the SB3 adapter) or ``"Disabled"``.  Every other keyword goes to the single env.
     ``info`` holds the single env's step keys (:data:`presliding_env.envs.episode.INFO_KEYS`),
@@ -50,6 +76,7 @@ class PreslidingAxisVectorEnv(VectorEnv):
         max_episode_steps: int | None = None,
         autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
         parallel: bool | None = None,
+        threads: int | None = None,
         **env_kwargs: Any,
     ) -> None:
         self.num_envs = check_int("PreslidingAxisVectorEnv", "num_envs", num_envs, 1, MAX_NUM_ENVS)
@@ -60,7 +87,21 @@ class PreslidingAxisVectorEnv(VectorEnv):
         if isinstance(autoreset_mode, str) and autoreset_mode not in modes:
             raise ValueError(f"PreslidingAxisVectorEnv: autoreset_mode={autoreset_mode!r} is unknown; choose {modes}")
         self.autoreset_mode = AutoresetMode(autoreset_mode)
-        self.parallel = self.num_envs >= PARALLEL_MIN_ENVS if parallel is None else bool(parallel)
+        max_threads = int(numba.config.NUMBA_NUM_THREADS)  # type: ignore[attr-defined]
+        if threads is None:
+            self.threads = default_threads()
+        else:
+            self.threads = check_int("PreslidingAxisVectorEnv", "threads", threads, 1, max_threads)
+        # parallel=None: threaded from 64 envs when more than one thread is available, and
+        # re-decided by timing both kernels every ADAPT_EVERY steps (other processes on the cores
+        # can make the threaded kernel many times slower; bench/bench_vector_threads.py)
+        self._adaptive = parallel is None and self.threads > 1 and self.num_envs >= PARALLEL_MIN_ENVS
+        if parallel is None:
+            self.parallel = self._adaptive
+        else:
+            self.parallel = check_bool("PreslidingAxisVectorEnv", "parallel", parallel)
+        self._n_steps = 0
+        self._probe: dict[bool, float] = {}
         self._kernel = vector_step if self.parallel else vector_step_serial
         self.metadata = {**self.metadata, "autoreset_mode": self.autoreset_mode}
         self.render_mode = env_kwargs.pop("render_mode", None)
@@ -68,6 +109,7 @@ class PreslidingAxisVectorEnv(VectorEnv):
             raise ValueError(f"PreslidingAxisVectorEnv: render_mode={self.render_mode!r}; choose None or 'rgb_array'")
         self.envs = [PreslidingAxisEnv(**env_kwargs) for _ in range(self.num_envs)]
         self._renderers: dict[int, Any] = {}
+        self._snapshots: weakref.WeakSet[_Frames] = weakref.WeakSet()
         self.single_observation_space = self.envs[0].observation_space
         self.single_action_space = self.envs[0].action_space
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
@@ -125,6 +167,8 @@ class PreslidingAxisVectorEnv(VectorEnv):
         self._noise[i, :m], self._noise[i, m:] = e.noise, 0.0
 
     def _reset_one(self, i: int, seed: int | None, options: dict[str, Any] | None) -> dict[str, Any]:
+        for frames in list(self._snapshots):  # render() results still held: keep their episode i
+            frames.keep(i)
         e = self.envs[i]
         _, info = e.reset(seed=seed, options=options)
         e.episode.move_into(self._states[i], self._params[i], self._ep[i], self._obs[i])
@@ -200,6 +244,13 @@ class PreslidingAxisVectorEnv(VectorEnv):
         if self.record is not None:
             self._check_record(int(self._ep[:, EP_K].max()) + 1)
         rec = self.record if self.record is not None else self._no_rec
+        probing = self._adaptive and self._n_steps % ADAPT_EVERY < 2 * PROBE_STEPS
+        if probing:  # alternate the kernels over PROBE_STEPS steps each, keep the faster
+            self.parallel = (self._n_steps % ADAPT_EVERY) % 2 == 0
+            self._kernel = vector_step if self.parallel else vector_step_serial
+            t0 = time.perf_counter()
+        if self.parallel:
+            numba.set_num_threads(self.threads)  # this thread's setting: other code may have changed it
         self._kernel(
             self._states,
             self._params,
@@ -216,6 +267,13 @@ class PreslidingAxisVectorEnv(VectorEnv):
             rec,
             self.record is not None,
         )
+        if probing:
+            self._probe[self.parallel] = self._probe.get(self.parallel, 0.0) + time.perf_counter() - t0
+            if self._n_steps % ADAPT_EVERY == 2 * PROBE_STEPS - 1:
+                self.parallel = self._probe.get(True, 0.0) <= self._probe.get(False, 0.0)
+                self._kernel = vector_step if self.parallel else vector_step_serial
+                self._probe = {}
+        self._n_steps += 1
         self._elapsed[self._active] += 1
         ending = (self._ref_done & ~self._terminated) | (self._elapsed >= self._limit)
         self._truncated = np.where(self._active, ending, self._truncated)
@@ -225,8 +283,16 @@ class PreslidingAxisVectorEnv(VectorEnv):
             self._truncated[~self._active] = False
         done = self._terminated | self._truncated
         if self.autoreset_mode == AutoresetMode.SAME_STEP and done.any():
-            final_obs = np.where(done[:, None], self._obs, 0.0).astype(np.float32)
+            # as SyncVectorEnv gives them: an object array of the finished episodes' last
+            # observations (None elsewhere), and their infos with zeros in the other rows
+            final_obs = np.full(self.num_envs, None, dtype=object)
+            for i in np.flatnonzero(done):
+                final_obs[i] = self._obs[i].astype(np.float32)
             final_info = self._info(done)
+            for key in [k for k in final_info if not k.startswith("_")]:
+                values = np.array(final_info[key])
+                values[~done] = 0
+                final_info[key] = values
             for i in np.flatnonzero(done):
                 self._reset_one(int(i), None, None)
             self._step_k[done] = -1.0
@@ -264,14 +330,19 @@ class PreslidingAxisVectorEnv(VectorEnv):
             return None
         return _Frames(self)
 
-    def render_one(self, i: int) -> np.ndarray:
+    def _episode_view(self, i: int, steps: int | None = None) -> tuple[np.ndarray, int, float, float]:
+        """(recorded rows, reference steps, dt, torque limit) of sub-env i's episode so far."""
+        e = self.envs[i].episode
+        steps = (int(self._elapsed[i]) if steps is None else steps) if self.record is not None else 0
+        rows = self.record[i, : min(steps, e.reference.n_steps)] if self.record is not None else np.zeros((0, N_REC))
+        return rows, e.reference.n_steps, e.reference.dt, float(self._params[i, L.U_MAX])
+
+    def render_one(self, i: int, view: tuple[np.ndarray, int, float, float] | None = None) -> np.ndarray:
         from .render import EpisodeRenderer
 
         renderer = self._renderers.setdefault(i, EpisodeRenderer())
-        e = self.envs[i].episode
-        steps = int(self._elapsed[i]) if self.record is not None else 0
-        rows = self.record[i, : min(steps, e.reference.n_steps)] if self.record is not None else np.zeros((0, N_REC))
-        return renderer.frame(rows, e.reference.n_steps, e.reference.dt, self._params[i, L.U_MAX])
+        rows, n_steps, dt, u_max = self._episode_view(i) if view is None else view
+        return renderer.frame(rows, n_steps, dt, u_max)
 
     # -- reading episodes -------------------------------------------------------------------
     @property
@@ -296,20 +367,33 @@ class PreslidingAxisVectorEnv(VectorEnv):
 
 
 class _Frames(Sequence):
-    """Lazy per-sub-env frames of a vector env."""
+    """Per-sub-env frames of a vector env as it was when ``render()`` was called, drawn only
+    when indexed: later steps do not change them, and a sub-env's episode is copied aside
+    before a reset would overwrite its rows."""
 
     def __init__(self, venv: PreslidingAxisVectorEnv) -> None:
         self.venv = venv
+        self.elapsed = venv._elapsed.copy()
+        self.kept: dict[int, tuple[np.ndarray, int, float, float]] = {}
+        venv._snapshots.add(self)
+
+    def keep(self, i: int) -> None:
+        if i not in self.kept:
+            rows, n_steps, dt, u_max = self.venv._episode_view(i, int(self.elapsed[i]))
+            self.kept[i] = (rows.copy(), n_steps, dt, u_max)
+
+    def _view(self, i: int) -> tuple[np.ndarray, int, float, float]:
+        return self.kept[i] if i in self.kept else self.venv._episode_view(i, int(self.elapsed[i]))
 
     def __len__(self) -> int:
         return self.venv.num_envs
 
     def __getitem__(self, i):  # type: ignore[override]
         if isinstance(i, slice):
-            return [self.venv.render_one(j) for j in range(*i.indices(len(self)))]
+            return [self.venv.render_one(j, self._view(j)) for j in range(*i.indices(len(self)))]
         if not -len(self) <= i < len(self):
             raise IndexError(i)
-        return self.venv.render_one(i % len(self))
+        return self.venv.render_one(i % len(self), self._view(i % len(self)))
 
 
 __all__ = ["PreslidingAxisVectorEnv"]
