@@ -13,7 +13,6 @@ from __future__ import annotations
 import json
 import platform
 import sys
-from importlib import metadata
 from pathlib import Path
 from typing import Any
 
@@ -43,13 +42,10 @@ class AgentLoadError(ValueError):
 
 
 def package_versions() -> dict[str, str]:
-    out = {"python": platform.python_version()}
-    for name in ("presliding-env", "numpy", "numba", "gymnasium", "stable-baselines3", "sb3-contrib", "torch"):
-        try:
-            out[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            pass
-    return out
+    from presliding_env.fingerprint import package_versions as installed
+
+    names = ("presliding-env", "numpy", "numba", "gymnasium", "stable-baselines3", "sb3-contrib", "torch")
+    return {"python": platform.python_version(), **installed(names)}
 
 
 def write_config(run_dir: Path, info: dict[str, Any]) -> None:

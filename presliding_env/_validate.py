@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from typing import Any
 
 
 def check_range(
@@ -37,6 +38,12 @@ def check_range(
 def store(obj: object, name: str, value: object) -> None:
     """Set a field of a frozen dataclass to its checked, converted value (in ``__post_init__``)."""
     object.__setattr__(obj, name, value)
+
+
+def checked(obj: object, owner: str, name: str, check: Callable[..., object], *args: Any, **kwargs: Any) -> None:
+    """``store(obj, name, check(owner, name, obj.name, *args, **kwargs))``: check one field and keep
+    the converted value."""
+    store(obj, name, check(owner, name, getattr(obj, name), *args, **kwargs))
 
 
 def check_bool(owner: str, name: str, value: object) -> bool:

@@ -95,9 +95,18 @@ def machine_info() -> dict[str, Any]:
         "python": platform.python_version(),
         "numba_cpu": numba.config.CPU_NAME or "host",  # type: ignore[attr-defined]
     }
-    for name in ("presliding-env", "numpy", "numba", "llvmlite", "gymnasium", "torch", "stable-baselines3"):
+    info.update(
+        package_versions(("presliding-env", "numpy", "numba", "llvmlite", "gymnasium", "torch", "stable-baselines3"))
+    )
+    return info
+
+
+def package_versions(names: tuple[str, ...]) -> dict[str, str]:
+    """Installed versions of the distributions ``names`` (those not installed are left out)."""
+    out = {}
+    for name in names:
         try:
-            info[name] = metadata.version(name)
+            out[name] = metadata.version(name)
         except metadata.PackageNotFoundError:
             pass
-    return info
+    return out

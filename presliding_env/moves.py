@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validate import check_int, check_range, store
+from ._validate import check_int, check_range, checked
 from .params import AxisParams
 from .references import DEFAULT_SPEED_MM_S, Reference, settling_move
 
@@ -68,30 +68,14 @@ class MoveDistribution:
 
     def __post_init__(self) -> None:
         o = "MoveDistribution"
-        store(
-            self,
-            "min_distance_mm",
-            check_range(o, "min_distance_mm", self.min_distance_mm, 0.0, 1e4, low_open=True, unit="mm"),
-        )
-        store(
-            self,
-            "max_distance_mm",
-            check_range(o, "max_distance_mm", self.max_distance_mm, self.min_distance_mm, 1e4, unit="mm"),
-        )
-        store(
-            self,
-            "min_approach_mm",
-            check_range(o, "min_approach_mm", self.min_approach_mm, 0.0, 1e4, low_open=True, unit="mm"),
-        )
-        store(
-            self,
-            "max_approach_mm",
-            check_range(o, "max_approach_mm", self.max_approach_mm, self.min_approach_mm, 1e4, unit="mm"),
-        )
-        store(self, "margin_mm", check_range(o, "margin_mm", self.margin_mm, 0.0, 1e4, unit="mm"))
-        store(self, "speed_mm_s", check_range(o, "speed_mm_s", self.speed_mm_s, 0.0, 1e5, low_open=True, unit="mm/s"))
-        store(self, "dwell_s", check_range(o, "dwell_s", self.dwell_s, 0.0, 1e4, unit="s"))
-        store(self, "hold_s", check_range(o, "hold_s", self.hold_s, 0.0, 1e4, low_open=True, unit="s"))
+        checked(self, o, "min_distance_mm", check_range, 0.0, 1e4, low_open=True, unit="mm")
+        checked(self, o, "max_distance_mm", check_range, self.min_distance_mm, 1e4, unit="mm")
+        checked(self, o, "min_approach_mm", check_range, 0.0, 1e4, low_open=True, unit="mm")
+        checked(self, o, "max_approach_mm", check_range, self.min_approach_mm, 1e4, unit="mm")
+        checked(self, o, "margin_mm", check_range, 0.0, 1e4, unit="mm")
+        checked(self, o, "speed_mm_s", check_range, 0.0, 1e5, low_open=True, unit="mm/s")
+        checked(self, o, "dwell_s", check_range, 0.0, 1e4, unit="s")
+        checked(self, o, "hold_s", check_range, 0.0, 1e4, low_open=True, unit="s")
 
     # -- placement and construction, shared by sample() and grid() --------------------------
     def start_window(
@@ -220,33 +204,17 @@ class DutyCycleDistribution:
 
     def __post_init__(self) -> None:
         o = "DutyCycleDistribution"
-        store(self, "min_moves", check_int(o, "min_moves", self.min_moves, 1, 100))
-        store(self, "max_moves", check_int(o, "max_moves", self.max_moves, self.min_moves, 100))
-        store(
-            self,
-            "min_distance_mm",
-            check_range(o, "min_distance_mm", self.min_distance_mm, 0.0, 1e4, low_open=True, unit="mm"),
-        )
-        store(
-            self,
-            "max_distance_mm",
-            check_range(o, "max_distance_mm", self.max_distance_mm, self.min_distance_mm, 1e4, unit="mm"),
-        )
-        store(
-            self,
-            "min_speed_mm_s",
-            check_range(o, "min_speed_mm_s", self.min_speed_mm_s, 0.0, 1e5, low_open=True, unit="mm/s"),
-        )
-        store(
-            self,
-            "max_speed_mm_s",
-            check_range(o, "max_speed_mm_s", self.max_speed_mm_s, self.min_speed_mm_s, 1e5, unit="mm/s"),
-        )
-        store(self, "min_dwell_s", check_range(o, "min_dwell_s", self.min_dwell_s, 0.0, 100.0, unit="s"))
-        store(self, "max_dwell_s", check_range(o, "max_dwell_s", self.max_dwell_s, self.min_dwell_s, 100.0, unit="s"))
-        store(self, "reversal_fraction", check_range(o, "reversal_fraction", self.reversal_fraction, 0.0, 1.0))
-        store(self, "margin_mm", check_range(o, "margin_mm", self.margin_mm, 0.0, 1e4, unit="mm"))
-        store(self, "hold_s", check_range(o, "hold_s", self.hold_s, 0.0, 100.0, low_open=True, unit="s"))
+        checked(self, o, "min_moves", check_int, 1, 100)
+        checked(self, o, "max_moves", check_int, self.min_moves, 100)
+        checked(self, o, "min_distance_mm", check_range, 0.0, 1e4, low_open=True, unit="mm")
+        checked(self, o, "max_distance_mm", check_range, self.min_distance_mm, 1e4, unit="mm")
+        checked(self, o, "min_speed_mm_s", check_range, 0.0, 1e5, low_open=True, unit="mm/s")
+        checked(self, o, "max_speed_mm_s", check_range, self.min_speed_mm_s, 1e5, unit="mm/s")
+        checked(self, o, "min_dwell_s", check_range, 0.0, 100.0, unit="s")
+        checked(self, o, "max_dwell_s", check_range, self.min_dwell_s, 100.0, unit="s")
+        checked(self, o, "reversal_fraction", check_range, 0.0, 1.0)
+        checked(self, o, "margin_mm", check_range, 0.0, 1e4, unit="mm")
+        checked(self, o, "hold_s", check_range, 0.0, 100.0, low_open=True, unit="s")
 
     def sample(self, rng: np.random.Generator, axis: AxisParams | None = None) -> Reference:
         from .references import ProfileBuilder
