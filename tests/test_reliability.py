@@ -344,14 +344,23 @@ def test_read_jsonl_skips_damaged_lines(tmp_path):
 
 
 def test_ctrl_c_in_baselines_is_one_line():
+    """SIGINT once the benchmark runs (its first progress line is out; a cold numba cache
+    first compiles): 'interrupted', exit 130, no traceback."""
+    import select
     import signal
     import time
 
     cmd = [sys.executable, "-m", "baselines", "benchmark", "--suite", "settle", "--seeds", "0-200"]
-    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             env={**os.environ, "PYTHONPATH": str(ROOT)})  # fmt: skip
-    time.sleep(4.0)
+    seen, deadline = b"", time.monotonic() + 300
+    while b"2/201" not in seen and time.monotonic() < deadline and proc.poll() is None:
+        ready, _, _ = select.select([proc.stderr], [], [], 1.0)
+        if ready:
+            seen += os.read(proc.stderr.fileno(), 4096)
+    assert b"2/201" in seen, seen[-500:]
     proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=120)
+    _, rest = proc.communicate(timeout=120)
+    err = (seen + rest).decode(errors="replace")
     assert proc.returncode == 130 and "Traceback" not in err, err[-1000:]
     assert err.rstrip().endswith("interrupted")  # after the progress line, no traceback
