@@ -117,6 +117,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     from .compare import load_agent, run_compare
 
     agent = load_agent(args.model, env_id=args.env, prefer_best=not args.final, numerics=args.numerics)
+    print(f"evaluating {agent.model_file} as {agent.name!r}")
     run_compare([agent], [args.suite], args.seeds, args.size, args.json, args.plot)
     return 0
 

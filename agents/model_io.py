@@ -118,6 +118,8 @@ class FrozenPolicy:
 class Agent(FrozenPolicy):
     """A trained residual policy loaded from a run or zoo directory, with its config."""
 
+    model_file: Path | None = None  # the zip it was loaded from (load_agent sets it)
+
     def __init__(
         self,
         model: Any,
@@ -145,16 +147,37 @@ def _registered_kwargs(env_id: str) -> dict[str, Any]:
     return dict(gym.spec(key).kwargs)
 
 
+def _is_checkpoint(folder: Path) -> bool:
+    return folder.parent.name == "checkpoints" and folder.name.isdigit()
+
+
 def find_model_file(path: Path, prefer_best: bool = True) -> Path:
+    """The model a path names: a zip; a run or zoo folder's best_model.zip / model.zip (or, for a
+    run stopped before either was written, its newest checkpoint that verifies); a checkpoint folder's
+    model.zip."""
+    from .checkpoints import find_checkpoints, verify
+
     if path.is_file():
         return path
     if not path.exists():
         raise AgentLoadError(f"model path {path} does not exist")
+    if _is_checkpoint(path):
+        why = verify(path)
+        if why is not None:
+            raise AgentLoadError(f"checkpoint {path} cannot be used: {why}")
+        return path / "model.zip"
     names = MODEL_FILES[::-1] if prefer_best else MODEL_FILES
     for name in names:
         if (path / name).exists():
             return path / name
-    raise AgentLoadError(f"{path} holds no model file ({' or '.join(MODEL_FILES)})")
+    skipped = []
+    for ck in find_checkpoints(path):
+        why = verify(ck.folder)
+        if why is None:
+            return ck.model
+        skipped.append(f"{ck.folder.name}: {why}")
+    found = f"; checkpoints skipped: {'; '.join(skipped)}" if skipped else ""
+    raise AgentLoadError(f"{path} holds no model yet (no model.zip, best_model.zip or usable checkpoint{found})")
 
 
 def load_agent(
@@ -175,7 +198,8 @@ def load_agent(
         raise AgentLoadError(f"numerics={numerics!r} is unknown; choose one of {', '.join(map(repr, NUMERICS))}")
     path = Path(path)
     model_file = find_model_file(path, prefer_best)
-    run_dir = model_file.parent
+    in_checkpoint = _is_checkpoint(model_file.parent)
+    run_dir = model_file.parent.parent.parent if in_checkpoint else model_file.parent
     cfg_file = run_dir / CONFIG_FILE
     if not cfg_file.exists():
         raise AgentLoadError(f"{run_dir} has no {CONFIG_FILE}; it is not a presliding-env agent directory")
@@ -212,7 +236,7 @@ def load_agent(
     _check_spaces(model, env, model_file)
     normalizer = None
     prefix = "best_" if model_file.name.startswith("best_") and (run_dir / ("best_" + VECNORM_FILE)).exists() else ""
-    vn_file = run_dir / (prefix + VECNORM_FILE)
+    vn_file = model_file.parent / VECNORM_FILE if in_checkpoint else run_dir / (prefix + VECNORM_FILE)
     if config.get("normalize", False):
         if not vn_file.exists():
             if (run_dir / (prefix + LEGACY_VECNORM)).exists():
@@ -220,7 +244,7 @@ def load_agent(
                     f"{run_dir / (prefix + LEGACY_VECNORM)} is a pickle, which runs code when loaded; this "
                     f"version reads {VECNORM_FILE} only. If you trust the file: python -m agents convert {run_dir}"
                 )
-            raise AgentLoadError(f"{run_dir} lacks {VECNORM_FILE}, which this model was trained with")
+            raise AgentLoadError(f"{vn_file.parent} lacks {VECNORM_FILE}, which this model was trained with")
         try:
             normalizer = ObsNormalizer.load(vn_file)
         except UnsafeFileError as exc:
@@ -230,7 +254,10 @@ def load_agent(
                 f"{vn_file}: statistics of {normalizer.mean.shape} observations, "
                 f"the env gives {env.observation_space.shape}"
             )
-    return Agent(model, normalizer, config, name or config.get("name") or run_dir.name, numerics, torch_threads)
+    label = name or (f"{run_dir.name}@{model_file.parent.name}" if in_checkpoint else run_dir.name)
+    agent = Agent(model, normalizer, config, label, numerics, torch_threads)
+    agent.model_file = model_file
+    return agent
 
 
 def _check_spaces(model: Any, env: Any, model_file: Path) -> None:

@@ -3,10 +3,10 @@
 Run: python bench/bench_vector_threads.py   (about 1 min; prints env-steps/s and ratios side by side)
 
 For 16–4096 sub-envs it steps the same env with ``parallel=True`` (as many threads as the
-process's CPUs), ``parallel=False`` and the default ``parallel=None`` (threaded from 64 envs,
-re-deciding by timing both kernels every 1024 steps), interleaved, best of 3; then again
-while a second process keeps one core busy (the situation of Ray trials side by side, SB3
-subprocess workers or a test run).
+process's CPUs) and ``parallel=False``, interleaved, best of 3; then again while a second
+process keeps one core busy (the situation of Ray trials side by side, SB3 subprocess
+workers or a test run).  The default (``parallel=None``) is threaded from 64 envs when the
+process may use more than one CPU.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ SIZES = (16, 64, 256, 1024, 4096)
 def steps_per_s(venv: PreslidingAxisVectorEnv, seconds: float = 0.5) -> float:
     actions = np.zeros((venv.num_envs, 1), np.float32)
     for _ in range(20):
-        venv.step(actions)  # compiled, warm, and the default's first timing done
+        venv.step(actions)  # compiled and warm
     n, t0 = 0, time.perf_counter()
     while time.perf_counter() - t0 < seconds:
         venv.step(actions)
@@ -33,27 +33,25 @@ def steps_per_s(venv: PreslidingAxisVectorEnv, seconds: float = 0.5) -> float:
     return n * venv.num_envs / (time.perf_counter() - t0)
 
 
-def measure() -> dict[int, tuple[float, float, float]]:
+def measure() -> dict[int, tuple[float, float]]:
     out = {}
     for n in SIZES:
-        envs = {flag: PreslidingAxisVectorEnv(n, parallel=flag) for flag in (True, False, None)}
+        envs = {flag: PreslidingAxisVectorEnv(n, parallel=flag) for flag in (True, False)}
         for e in envs.values():
             e.reset(seed=0)
         best = dict.fromkeys(envs, 0.0)
         for _ in range(3):
             for flag, e in envs.items():
                 best[flag] = max(best[flag], steps_per_s(e))
-        out[n] = (best[True], best[False], best[None])
+        out[n] = (best[True], best[False])
     return out
 
 
-def table(title: str, rows: dict[int, tuple[float, float, float]]) -> str:
-    head = f"{'envs':>6} {'threaded':>12} {'serial':>12} {'default':>12} {'threaded/serial':>16} {'default/best':>13}"
-    lines = [title, head]
-    for n, (par, ser, auto) in rows.items():
-        lines.append(
-            f"{n:>6} {par:>12,.0f} {ser:>12,.0f} {auto:>12,.0f} {par / ser:>16.2f} {auto / max(par, ser):>13.2f}"
-        )
+def table(title: str, rows: dict[int, tuple[float, float]]) -> str:
+    lines = [title, f"{'envs':>6} {'threaded':>12} {'serial':>12} {'threaded/serial':>16}  default"]
+    for n, (par, ser) in rows.items():
+        default = "threaded" if PreslidingAxisVectorEnv(n).parallel else "serial"
+        lines.append(f"{n:>6} {par:>12,.0f} {ser:>12,.0f} {par / ser:>16.2f}  {default}")
     return "\n".join(lines)
 
 

@@ -364,3 +364,24 @@ def test_ctrl_c_in_baselines_is_one_line():
     err = (seen + rest).decode(errors="replace")
     assert proc.returncode == 130 and "Traceback" not in err, err[-1000:]
     assert err.rstrip().endswith("interrupted")  # after the progress line, no traceback
+
+
+def test_a_stopped_run_and_a_checkpoint_folder_are_evaluable(tmp_path, capsys):
+    from agents.model_io import AgentLoadError, load_agent
+    from agents.train import train
+
+    run = train("sac", "PreslidingAxis-v0", tmp_path / "myrun", timesteps=200, n_envs=1, hyperparams=TINY,
+                env_kwargs=TINY_ENV, progress_bar=False)  # fmt: skip
+    (run / "model.zip").unlink()  # as if stopped before the end and before any evaluation
+    (run / "vecnormalize.npz").unlink()
+    agent = load_agent(run)
+    newest = max((run / "checkpoints").iterdir(), key=lambda p: int(p.name))
+    assert agent.model_file == newest / "model.zip" and agent.name == f"myrun@{newest.name}"
+    oldest = min((run / "checkpoints").iterdir(), key=lambda p: int(p.name))
+    assert load_agent(oldest).model_file == oldest / "model.zip"
+    assert _main(["evaluate", "--model", str(oldest), "--size", "reduced"]) == 0
+    assert f"evaluating {oldest / 'model.zip'} as 'myrun@{oldest.name}'" in capsys.readouterr().out
+    for ck in (run / "checkpoints").iterdir():
+        (ck / "COMPLETE").unlink()
+    with pytest.raises(AgentLoadError, match="no model yet .* checkpoints skipped: .*no COMPLETE marker"):
+        load_agent(run)

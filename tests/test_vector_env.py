@@ -235,31 +235,42 @@ def test_same_step_final_obs_and_final_info_containers_are_sync_vector_envs():
         np.testing.assert_array_equal(info["final_info"]["_" + key], sinfo["final_info"]["_" + key])
 
 
-def test_threads_follow_the_cpus_and_the_default_adapts_without_changing_results():
+def test_threads_follow_the_cpus_and_give_the_same_results():
     import os
 
-    from presliding_env.envs.vector_env import ADAPT_EVERY, PROBE_STEPS, default_threads, usable_cpus
+    from presliding_env.envs.vector_env import default_threads, usable_cpus
 
     assert usable_cpus() == len(os.sched_getaffinity(0)) and 1 <= default_threads() <= usable_cpus()
     assert not PreslidingAxisVectorEnv(64, threads=1).parallel  # one thread: serial by default
     assert PreslidingAxisVectorEnv(8, parallel=True).parallel and not PreslidingAxisVectorEnv(8).parallel
+    assert PreslidingAxisVectorEnv(64).parallel == (default_threads() > 1)
     with pytest.raises(ValueError, match="threads"):
         PreslidingAxisVectorEnv(4, threads=0)
-    if default_threads() < 2:
-        pytest.skip("one usable CPU: the default never adapts")
-    auto = PreslidingAxisVectorEnv(64, randomize="wide", hold_s=0.05)
+    with pytest.raises(ValueError, match="parallel must be True or False"):
+        PreslidingAxisVectorEnv(4, parallel="yes")
+    threaded = PreslidingAxisVectorEnv(64, parallel=True, randomize="wide", hold_s=0.05)
     serial = PreslidingAxisVectorEnv(64, parallel=False, randomize="wide", hold_s=0.05)
-    auto.reset(seed=3)
+    threaded.reset(seed=3)
     serial.reset(seed=3)
-    modes = set()
     rng = np.random.default_rng(0)
-    for _ in range(ADAPT_EVERY + 2 * PROBE_STEPS + 2):
+    for _ in range(150):
         a = rng.uniform(-1, 1, (64, 1)).astype(np.float32)
-        o1, r1, *_ = auto.step(a)
+        o1, r1, *_ = threaded.step(a)
         o2, r2, *_ = serial.step(a)
-        modes.add(auto.parallel)
         assert np.array_equal(o1, o2) and np.array_equal(r1, r2)
-    assert modes == {True, False}  # both kernels were timed
+
+
+def test_a_sweep_trial_of_one_cpu_steps_serially():
+    code = (
+        "import numba; numba.set_num_threads(1)\n"
+        "from presliding_env.envs.vector_env import PreslidingAxisVectorEnv\n"
+        "print(PreslidingAxisVectorEnv(256).parallel)"
+    )
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
 
 
 def test_render_returns_a_snapshot():

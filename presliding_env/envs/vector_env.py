@@ -10,7 +10,6 @@ reproduces ``PreslidingAxisEnv`` reset with seed ``s + i`` exactly (tested in lo
 from __future__ import annotations
 
 import os
-import time
 import weakref
 from collections.abc import Sequence
 from typing import Any
@@ -28,8 +27,6 @@ from .episode import step_info
 from .kernels import EP_K, N_EP, REF_PAD, vector_step, vector_step_serial
 
 PARALLEL_MIN_ENVS = 64  # below this, one thread is faster than numba's parallel loop
-ADAPT_EVERY = 1024  # steps between two timings of the threaded and the serial kernel (parallel=None)
-PROBE_STEPS = 8  # steps each kernel is timed for
 
 
 def usable_cpus() -> int:
@@ -57,9 +54,9 @@ class PreslidingAxisVectorEnv(VectorEnv):
     ``max_episode_steps`` truncates like gymnasium's TimeLimit.  ``parallel`` steps the rows in
     ``threads`` numba threads (default :func:`default_threads`: the CPUs this process may use);
     by default (``None``) it is on from 64 envs when more than one thread is available (off for a
-    process pinned to one CPU or a Ray trial of one CPU), and every 1024 steps both kernels are
-    timed for 8 steps each and the faster one is kept (under a competing job the threaded one
-    can be many times slower); the results are the same bits either way.  ``autoreset_mode`` is
+    process pinned to one CPU or a Ray trial of one CPU).  Beside other jobs on the same cores
+    the threaded kernel can be several times slower than the serial one: pass ``parallel=False``
+    there.  The results are the same bits either way.  ``autoreset_mode`` is
     ``"NextStep"`` (gymnasium default), ``"SameStep"`` (``final_obs`` / ``final_info`` in info,
     used by the SB3 adapter) or ``"Disabled"``.  Every other keyword goes to the single env.
     ``info`` holds the single env's step keys (:data:`presliding_env.envs.episode.INFO_KEYS`),
@@ -92,16 +89,10 @@ class PreslidingAxisVectorEnv(VectorEnv):
             self.threads = default_threads()
         else:
             self.threads = check_int("PreslidingAxisVectorEnv", "threads", threads, 1, max_threads)
-        # parallel=None: threaded from 64 envs when more than one thread is available, and
-        # re-decided by timing both kernels every ADAPT_EVERY steps (other processes on the cores
-        # can make the threaded kernel many times slower; bench/bench_vector_threads.py)
-        self._adaptive = parallel is None and self.threads > 1 and self.num_envs >= PARALLEL_MIN_ENVS
-        if parallel is None:
-            self.parallel = self._adaptive
+        if parallel is None:  # threaded from 64 envs when more than one thread is available
+            self.parallel = self.num_envs >= PARALLEL_MIN_ENVS and self.threads > 1
         else:
             self.parallel = check_bool("PreslidingAxisVectorEnv", "parallel", parallel)
-        self._n_steps = 0
-        self._probe: dict[bool, float] = {}
         self._kernel = vector_step if self.parallel else vector_step_serial
         self.metadata = {**self.metadata, "autoreset_mode": self.autoreset_mode}
         self.render_mode = env_kwargs.pop("render_mode", None)
@@ -244,11 +235,6 @@ class PreslidingAxisVectorEnv(VectorEnv):
         if self.record is not None:
             self._check_record(int(self._ep[:, EP_K].max()) + 1)
         rec = self.record if self.record is not None else self._no_rec
-        probing = self._adaptive and self._n_steps % ADAPT_EVERY < 2 * PROBE_STEPS
-        if probing:  # alternate the kernels over PROBE_STEPS steps each, keep the faster
-            self.parallel = (self._n_steps % ADAPT_EVERY) % 2 == 0
-            self._kernel = vector_step if self.parallel else vector_step_serial
-            t0 = time.perf_counter()
         if self.parallel:
             numba.set_num_threads(self.threads)  # this thread's setting: other code may have changed it
         self._kernel(
@@ -267,13 +253,6 @@ class PreslidingAxisVectorEnv(VectorEnv):
             rec,
             self.record is not None,
         )
-        if probing:
-            self._probe[self.parallel] = self._probe.get(self.parallel, 0.0) + time.perf_counter() - t0
-            if self._n_steps % ADAPT_EVERY == 2 * PROBE_STEPS - 1:
-                self.parallel = self._probe.get(True, 0.0) <= self._probe.get(False, 0.0)
-                self._kernel = vector_step if self.parallel else vector_step_serial
-                self._probe = {}
-        self._n_steps += 1
         self._elapsed[self._active] += 1
         ending = (self._ref_done & ~self._terminated) | (self._elapsed >= self._limit)
         self._truncated = np.where(self._active, ending, self._truncated)
