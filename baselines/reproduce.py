@@ -1,4 +1,4 @@
-"""The seed paper's figures from the package: root locus (Fig. 2), reduced PI-PI model
+"""The paper's figures from the package: root locus (Fig. 2), reduced PI-PI model
 (Figs 3–4) and the Fig. 8 profile with the 250 mm / 75 mm close-ups, plus report.md."""
 
 from __future__ import annotations
@@ -174,7 +174,7 @@ def reproduce(out: Path) -> None:
             else "the stops end on the P-PI loop's linear slow mode, which no friction compensator shortens"
         )
         lines += [
-            f"Median settling time P-PI-FFFO / P-PI = {ratio:.2f} (the seed's signature needs ≤ 0.33): "
+            f"Median settling time P-PI-FFFO / P-PI = {ratio:.2f} (the paper's signature needs ≤ 0.33): "
             f"{verdict}: {why} (docs/default-axis.md, `python -m baselines calibration`).",
             "",
         ]

@@ -1,13 +1,13 @@
-"""The seed's closed-loop analysis (Sect. 2): Routh condition, poles, root locus in ∂F/∂z,
+"""The paper's closed-loop analysis (Sect. 2): Routh condition, poles, root locus in ∂F/∂z,
 and the reduced PI-PI model of eq. 16 with the presliding term.
 
-P-PI with presliding gradient K = ∂F/∂z (seed eqs. 7–8)::
+P-PI with presliding gradient K = ∂F/∂z (the paper's eqs. 7–8)::
 
     m·x‴ + Kp·ẍ + (Ki + P·Kp + K)·ẋ + P·Ki·x = 0
 
-Routh (seed eq. 9): with positive gains, m > 0 and K ≥ 0 the loop is stable iff
+Routh (the paper's eq. 9): with positive gains, m > 0 and K ≥ 0 the loop is stable iff
 (Ki + P·Kp + K)·Kp > m·P·Ki.  For K = 0, divided by P·Ki, that is Kp/P + Kp²/Ki > m; K ≥ 0
-only adds to the left side, so the frictionless condition is the binding one.  (The seed
+only adds to the left side, so the frictionless condition is the binding one.  (The paper
 prints eq. 9 as Kp·P + Kp²/Ki > m; the Routh array gives Kp/P for the first term.)  The
 functions below evaluate the full Routh array.
 """
@@ -30,9 +30,9 @@ def _check(m: float, kp: float, ki: float, p: float, dfdz: float) -> None:
 def characteristic_polynomial(
     m: float, kp: float, ki: float, p: float, dfdz: float = 0.0, viscous: float = 0.0
 ) -> np.ndarray:
-    """Coefficients [m, Kp + c, Ki + P·Kp + ∂F/∂z, P·Ki] of seed eq. 8 (times m).
+    """Coefficients [m, Kp + c, Ki + P·Kp + ∂F/∂z, P·Ki] of the paper's eq. 8 (times m).
 
-    ``viscous`` c [Nm·s/mm] is the axis' linear damping, which the seed folds into Kp.
+    ``viscous`` c [Nm·s/mm] is the axis' linear damping, which the paper folds into Kp.
     """
     _check(m, kp, ki, p, dfdz)
     check_range("analysis", "viscous", viscous, 0.0, np.inf, unit="Nm s/mm")
@@ -59,7 +59,7 @@ def routh_array(coeffs: np.ndarray) -> np.ndarray:
 
 
 def routh_stable(m: float, kp: float, ki: float, p: float, dfdz: float = 0.0) -> bool:
-    """True iff every element of the Routh first column is positive (seed eq. 9)."""
+    """True iff every element of the Routh first column is positive (the paper's eq. 9)."""
     return bool(np.all(routh_array(characteristic_polynomial(m, kp, ki, p, dfdz)) > 0))
 
 
@@ -70,7 +70,7 @@ def routh_condition(m: float, kp: float, ki: float, p: float) -> bool:
 
 
 def closed_loop_poles(m: float, kp: float, ki: float, p: float, dfdz: float = 0.0, viscous: float = 0.0) -> np.ndarray:
-    """Roots of seed eq. 8, sorted by real part (dominant, i.e. slowest, first)."""
+    """Roots of the paper's eq. 8, sorted by real part (dominant, i.e. slowest, first)."""
     r = np.roots(characteristic_polynomial(m, kp, ki, p, dfdz, viscous))
     return r[np.argsort(-r.real)]
 
@@ -78,9 +78,9 @@ def closed_loop_poles(m: float, kp: float, ki: float, p: float, dfdz: float = 0.
 def root_locus_from_poles(
     poles: tuple[float, ...] = (-10.0, -20.0, -30.0), dfdz_values: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Root locus of 1 + K·s/a(s) = 0 (seed eq. 10, m = 1) with a(s) having the given roots.
+    """Root locus of 1 + K·s/a(s) = 0 (the paper's eq. 10, m = 1) with a(s) having the given roots.
 
-    The seed's Fig. 2 example places the frictionless poles at −10, −20, −30 (a1 = 60,
+    The paper's Fig. 2 example places the frictionless poles at −10, −20, −30 (a1 = 60,
     a2 = 1100, a3 = 6000).  Returns (K values, poles[len(K), 3]) sorted dominant first.
     """
     k = np.concatenate([[0.0], np.logspace(-1, 7, 400)]) if dfdz_values is None else np.asarray(dfdz_values, float)
@@ -97,7 +97,7 @@ def root_locus_from_poles(
 def root_locus(
     m: float, kp: float, ki: float, p: float, dfdz_values: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Poles for each K = ∂F/∂z (seed Fig. 2, eq. 10). Returns (K values, poles[len(K), 3])."""
+    """Poles for each K = ∂F/∂z (the paper's Fig. 2, eq. 10). Returns (K values, poles[len(K), 3])."""
     k = np.logspace(-2, 6, 400) if dfdz_values is None else np.asarray(dfdz_values, dtype=float)
     k = np.concatenate([[0.0], k]) if dfdz_values is None else k
     poles = np.array([closed_loop_poles(m, kp, ki, p, float(kk)) for kk in k])
@@ -115,11 +115,11 @@ def reduced_pipi(
     t_end: float = 2.0,
     n_points: int = 2000,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Simulate the seed's reduced PI-PI model (eqs. 15–16) from x(0) = x0, ẋ(0) = 0::
+    """Simulate the paper's reduced PI-PI model (eqs. 15–16) from x(0) = x0, ẋ(0) = 0::
 
         c(z)·ẍ + (I·Kp + P·Ki)·ẋ + I·Ki·x = 0,   c(z) = P·Kp + Ki + ∂F/∂z(z)
 
-    (the seed leaves I unstated; I = 1000 1/s² gives its linear case: fast, no overshoot)
+    (the paper leaves I unstated; I = 1000 1/s² gives its linear case: fast, no overshoot)
     with the analytic presliding gradient ∂F/∂z = k0·z0/(|z| + z0), z the distance travelled
     since the last velocity reversal (k0 = 0: the linear case).  Returns (t, [x, ẋ]).
     Integrated with scipy's LSODA with events at velocity reversals.
@@ -180,7 +180,7 @@ def linear_tail(
 ) -> dict[str, float]:
     """The P-PI loop's own slow mode after a constant-speed move stops (no friction).
 
-    Rigid axis m·ẍ = u − c·ẋ under P-PI (seed eqs. 3–4) with characteristic polynomial
+    Rigid axis m·ẍ = u − c·ẋ under P-PI (the paper's eqs. 3–4) with characteristic polynomial
     D(s) = m·s³ + (Kp + c)·s² + (Ki + P·Kp)·s + P·Ki. Its real pole p₁ ≈ −Ki/Kp sits next
     to the PI zero, but not on it: the ramp's stop leaves the mode e(t) ≈ A·exp(p₁·t) in the
     position error with the residue

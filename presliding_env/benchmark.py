@@ -228,7 +228,7 @@ def evaluate(
 def approach_of(record: dict[str, Any]) -> str:
     """Approach history of a scored move ("same", "reverse", "rest"; "profile" for profiles).
 
-    "reverse" moves start right after a motion reversal: the presliding regime of seed Sect. 2.
+    "reverse" moves start right after a motion reversal: the presliding regime of the paper's Sect. 2.
     """
     return str(record.get("approach", "profile"))
 

@@ -1,4 +1,4 @@
-"""Reference controllers: P-PI (seed eqs. 3–4), PI-PI (eq. 11), P-PI-FFFO (eqs. 17–21).
+"""Reference controllers: P-PI (the paper's eqs. 3–4), PI-PI (eq. 11), P-PI-FFFO (eqs. 17–21).
 
 All three share one numba kernel, :func:`controller_step`, that the episode simulator, the
 environments and the thin Python wrappers below call.  Discrete forms (Ts = control period)::
@@ -239,7 +239,7 @@ class NoController(Controller):
 
 @dataclass(frozen=True)
 class PPI(Controller):
-    """P position loop around a PI velocity loop (seed eqs. 3–4)."""
+    """P position loop around a PI velocity loop (the paper's eqs. 3–4)."""
 
     name: ClassVar[str] = "p-pi"
     kind: ClassVar[int] = L.CTRL_PPI
@@ -247,7 +247,7 @@ class PPI(Controller):
 
 @dataclass(frozen=True)
 class PIPI(Controller):
-    """PI position loop around a PI velocity loop (seed eq. 11); ``i`` in 1/s², [0, 1e6]."""
+    """PI position loop around a PI velocity loop (the paper's eq. 11); ``i`` in 1/s², [0, 1e6]."""
 
     name: ClassVar[str] = "pi-pi"
     kind: ClassVar[int] = L.CTRL_PIPI
@@ -268,23 +268,23 @@ def _default_nominal() -> TwoSEPParams:
     return TwoSEPParams(fc_nm=0.04, fs_nm=0.052, vs_mm_s=2.0, delta=1.0, k_nm_mm=16.0, b_nm_mm=1.0)
 
 
-TAU_DEFAULT = 2e-3  # the seed's eq. 18 is unfiltered (0); see the PPIFFFO docstring
+TAU_DEFAULT = 2e-3  # the paper's eq. 18 is unfiltered (0); see the PPIFFFO docstring
 
 
 @dataclass(frozen=True)
 class PPIFFFO(Controller):
-    """P-PI with the feed-forward friction observer (seed eqs. 17–21).
+    """P-PI with the feed-forward friction observer (the paper's eqs. 17–21).
 
     ``nominal`` is the *identified* 2SEP model (default: the plant's 2SEP defaults with Fc,
     Fs and K 20 % low), ``nominal_inertia`` the identified inertia [Nm·s²/mm] (default
     3.1e-5, the default axis' total), ``nominal_viscous`` the identified viscous damping
-    [Nm·s/mm] (default 3.75e-4, the default axis' total; 0 is the seed's eq. 18 taken
+    [Nm·s/mm] (default 3.75e-4, the default axis' total; 0 is the paper's eq. 18 taken
     literally, whose F excludes the viscous term, so the observer then cancels the axis'
     damping and brings back the P-PI loop's slow mode — docs/default-axis.md).
     None of them is taken from the plant automatically: ``PPIFFFO.identified(axis)`` copies
     the inertia and damping of another axis.
     ``residual_filter_s`` [s], in [0, 1], low-passes the residual f of eq. 18 (first order,
-    default 2 ms; 0 is the seed's unfiltered observer). Unfiltered, f = u − m̂·â − F_n feeds
+    default 2 ms; 0 is the paper's unfiltered observer). Unfiltered, f = u − m̂·â − F_n feeds
     the motor-side acceleration back with the *total* inertia, which on the two-mass axis
     exceeds the inertia the encoder sees above the nut resonance: at 500 mm/s, where the
     2SEP lag no longer smooths f, the observer chatters at the torque limit. 1.5–3 ms

@@ -1,7 +1,7 @@
 """Position-varying friction: a smooth scale of the table friction along the stroke.
 
 Real guideways and ball screws do not rub alike over their length (preload, lubrication,
-straightness); the seed's experiment moves from two start positions to show the FFFO is
+straightness); the paper's experiment moves from two start positions to show the FFFO is
 "insensitive with respect to the position-varying friction".  :class:`FrictionMap` multiplies
 the table friction force of any model by
 

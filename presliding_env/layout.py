@@ -56,7 +56,7 @@ FO_FHAT, FN_F, FO_RESID = STATE.block(
     "fffo",
     "FO_FHAT",  # observed friction fed forward [Nm]
     "FN_F",  # nominal friction at the measured velocity [Nm]
-    "FO_RESID",  # friction residual f of seed eq. 18 [Nm]
+    "FO_RESID",  # friction residual f of the paper's eq. 18 [Nm]
 )
 X_M, V_M, X_T, V_T, TIME, END_STOP, FRICTION_NM, COUPLING_NM, REFINE = STATE.block(
     "plant",

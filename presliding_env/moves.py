@@ -6,7 +6,7 @@ the scored move starts from:
 
 * ``"same"``: the approach ran in the scored move's direction (the friction is sliding-side);
 * ``"reverse"``: the approach ran the other way, so the scored move starts with a motion
-  reversal — the presliding regime of the seed's Sect. 2;
+  reversal — the presliding regime of the paper's Sect. 2;
 * ``"rest"``: no approach, virgin friction.
 
 :class:`MoveDistribution` draws random moves (``sample``; the envs' ``task="settle"``) and

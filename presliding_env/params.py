@@ -1,6 +1,6 @@
 """Axis and sensor parameters: frozen, self-validating dataclasses packed for the kernels.
 
-Defaults model the seed's axis (Table 1) — see docs/default-axis.md for the derivation.
+Defaults model the paper's axis (Table 1) — see docs/default-axis.md for the derivation.
 """
 
 from __future__ import annotations
@@ -51,7 +51,7 @@ class AxisParams:
     friction_map           –          off       FrictionMap: table friction scale along the stroke
     =====================  =========  ========  ============================================
 
-    The total viscous damping 3.75e-4 is 1.2·m·Ki/Kp: the seed identifies its plant as a
+    The total viscous damping 3.75e-4 is 1.2·m·Ki/Kp: the paper identifies its plant as a
     first-order element 1/(m·s + c) and its PI zero Ki/Kp = 10 1/s sits near c/m
     (``docs/default-axis.md``).  That loss is high: 0.19 Nm (29 % of the rated 0.64 Nm) at
     500 mm/s and 0.56 Nm (87 %) at 1480 mm/s; the value is kept for the linear design it implies,
@@ -195,7 +195,7 @@ class SensorParams:
     velocity_filter_s         s      0        first-order filter on the difference velocity, [0, 1]
     delay_steps               –      0        computation delay, 0 or 1 control period
     noise_std_mm              mm     0        Gaussian position noise before quantization, [0, 1]
-    feedback                  –      motor    "motor": rotary encoder on the motor (the seed's);
+    feedback                  –      motor    "motor": rotary encoder on the motor (the paper's);
                                               "table": a linear scale on the table
     scale_resolution_mm       mm     1e-4     linear-scale resolution (feedback="table"), (0, 0.1]
     ========================  =====  =======  ===========================================

@@ -1,4 +1,4 @@
-"""The axis: rigid body (seed eq. 1) or two masses coupled through the nut with backlash.
+"""The axis: rigid body (the paper's eq. 1) or two masses coupled through the nut with backlash.
 
 Rigid::
 

@@ -2,7 +2,7 @@
 
 A :class:`Reference` is the position reference per control step plus the list of moves it
 contains (where each ends and what it settles to), so metrics know their windows.
-Moves are ramps at constant speed (default 500 mm/s, as in the seed) followed by a hold.
+Moves are ramps at constant speed (default 500 mm/s, as in the paper) followed by a hold.
 """
 
 from __future__ import annotations
@@ -172,9 +172,9 @@ def paper_profile(
     start_mm: float = PAPER_START_MM,
     dt: float = DEFAULT_TS,
 ) -> Reference:
-    """The seed's Fig. 8 style profile: bidirectional ±500 mm/s moves with dwell.
+    """The paper's Fig. 8 style profile: bidirectional ±500 mm/s moves with dwell.
 
-    Targets 250 → 75 → 325 → 150 → 25 mm from 25 mm; the seed's close-ups are the settling
+    Targets 250 → 75 → 325 → 150 → 25 mm from 25 mm; the paper's close-ups are the settling
     at 250 mm (move 0, positive) and 75 mm (move 1, negative).
     """
     b = ProfileBuilder(start_mm, dt).hold(0.05)

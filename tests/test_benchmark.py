@@ -48,7 +48,7 @@ def test_orderings_on_reduced_suite():
     # suite, 1 % on the full one), far from the FFFO's
     assert s["pi-pi"]["median_settling_time_s"] >= 0.8 * s["p-pi"]["median_settling_time_s"]
     assert s["pi-pi"]["median_settling_time_s"] >= 3 * s["p-pi-fffo"]["median_settling_time_s"]
-    # seed Sect. 2.3, in the presliding regime (short moves right after a motion reversal):
+    # the paper's Sect. 2.3, in the presliding regime (short moves right after a motion reversal):
     # PI-PI no better than P-PI (measured 252.0 vs 253.2 ms), the FFFO ≥ 3× sooner
     short = [r for r in rec if abs(r["distance_mm"]) <= 1.0]
     g = {(x["controller"], x["group"]): x["median_settling_time_s"] for x in summarize(short, by="approach")}

@@ -1,4 +1,4 @@
-"""The default axis reproduces the seed's experimental signature (Sect. 5, Fig. 8)."""
+"""The default axis reproduces the paper's experimental signature (Sect. 5, Fig. 8)."""
 
 import numpy as np
 import pytest
@@ -71,7 +71,7 @@ def test_pipi_no_better_than_ppi_in_presliding():
 
 
 def test_fffo_residual_filter_validated_and_removes_cruise_chatter():
-    """Unfiltered (the seed's eq. 18), the FFFO saturates the torque while cruising at
+    """Unfiltered (the paper's eq. 18), the FFFO saturates the torque while cruising at
     500 mm/s on the two-mass axis; the default 1 ms residual filter stops it."""
     with pytest.raises(ValueError, match="residual_filter_s"):
         pe.PPIFFFO(residual_filter_s=-1e-3)
@@ -86,7 +86,7 @@ def test_fffo_residual_filter_validated_and_removes_cruise_chatter():
 
 def test_fffo_nominal_viscous_keeps_the_loop_linear_dynamics():
     """On an axis whose viscous damping matches the PI zero (c = m·Ki/Kp, the cancellation
-    design on a first-order plant) the frictionless long move settles fast. The seed's
+    design on a first-order plant) the frictionless long move settles fast. The paper's
     eq. 18 taken literally (nominal_viscous=0) makes the observer cancel that damping and brings
     the P-PI slow mode back; with nominal_viscous = c the FFFO leaves it alone."""
     with pytest.raises(ValueError, match="nominal_viscous"):

@@ -15,7 +15,7 @@ Implemented equations ([rec] = reconstructed, see ``docs/physics.md``):
   After a reversal from saturation this is the branch of the earlier release
   (ż1 = K·ẋ·(Fc − d·z1)/(Fc − d·z1r) with z1r = −d·Fc).
 
-* total force, Dahl-type lag over travelled distance toward the Stribeck curve S (seed eq. 19
+* total force, Dahl-type lag over travelled distance toward the Stribeck curve S (the paper's eq. 19
   with f = 0)::
 
       Ḟ = ż1 + (B·|ẋ|/|S(ẋ)|)·(S(ẋ) − F)
