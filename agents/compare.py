@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from presliding_env.benchmark import evaluate, summarize
-from presliding_env.report import format_table, plot_settling_panels, write_json
+from presliding_env.report import format_table, plot_settling_ecdf, write_json
 
 from .model_io import Agent, load_agent
 
@@ -92,5 +92,12 @@ def run_compare(
         summary = [dict(x, suite=s) for s, rs in by_suite.items() for x in summarize(rs)]
         echo(write_json(json_path, allrec, summary))
     if plot_path is not None:
-        echo(plot_settling_panels(plot_path, {f"suite {s}": rs for s, rs in by_suite.items()}))
+        seeds_text = f"seed {seeds[0]}" if len(seeds) == 1 else f"seeds {seeds[0]}–{seeds[-1]}"
+        caption = (
+            f"Benchmark {seeds_text}, {size} suites. Each curve: the share of a controller's stops "
+            "settled into ±0.01 mm within t after the reference stopped; marker at its median; a curve ending "
+            "below 100 % has stops that never settled. paper: the Fig. 8 profile; settle: single moves 0.01–200 mm "
+            "after three approach histories; robust: the same on mismatched plants; duty: cycles of 1–6 moves."
+        )
+        echo(plot_settling_ecdf(plot_path, by_suite, caption))
     return by_suite

@@ -8,6 +8,8 @@ import math
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 
 def _row_label(s: dict[str, Any]) -> str:
     return f"{s['controller']} / {s['group']}" if "group" in s else str(s["controller"])
@@ -108,5 +110,93 @@ def plot_settling_panels(path: Path, panels: dict[str, list[dict[str, Any]]]) ->
     fig.tight_layout()
     note = output_note(path)
     fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return note
+
+
+# one colour, line style and marker per controller, in the order the benchmark lists them
+_STYLES = [
+    ("#000000", "-", "o"),
+    ("#0072B2", "-", "s"),
+    ("#D55E00", "-", "^"),
+    ("#009E73", "--", "D"),
+    ("#CC79A7", "--", "v"),
+    ("#E69F00", ":", "P"),
+    ("#56B4E9", ":", "X"),
+    ("#999999", "-.", "*"),
+]
+ECDF_FLOOR_S = 5e-4  # one sample: a stop settled at once is drawn here on the log axis
+ECDF_CEIL_S = 1.0
+
+
+def plot_settling_ecdf(
+    path: Path, by_suite: dict[str, list[dict[str, Any]]], caption: str, emphasize: str = "p-pi-fffo"
+) -> str:
+    """The headline figure: per suite, the share of stops settled within t (an ECDF over all
+    scored stops, log t); a curve that ends below 100 % has stops that never settled.  16:9,
+    one legend, ``caption`` under the panels; ``emphasize`` (the FFFO) drawn thick."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.ticker import FixedLocator, FuncFormatter, NullLocator
+
+    controllers = list(dict.fromkeys(r["controller"] for rs in by_suite.values() for r in rs))
+    style = {c: _STYLES[i % len(_STYLES)] for i, c in enumerate(controllers)}
+    n = len(by_suite)
+    cols = 2 if n > 1 else 1
+    rows = (n + cols - 1) // cols
+    fig, axes = plt.subplots(rows, cols, figsize=(12.8, 7.2), squeeze=False, sharex=True, sharey=True)
+    ticks = [5e-4, 1e-3, 2e-3, 5e-3, 1e-2, 2e-2, 5e-2, 0.1, 0.2, 0.5, 1.0]
+    for ax, (suite, records) in zip(axes.ravel(), by_suite.items(), strict=False):
+        stops = 0
+        for c in controllers:
+            times = [r["settling_time_s"] for r in records if r["controller"] == c]
+            if not times:
+                continue
+            stops = len(times)
+            settled = np.sort([min(max(t, ECDF_FLOOR_S), ECDF_CEIL_S) for t in times if t is not None])
+            share = np.arange(1, settled.size + 1) / len(times)
+            x = np.concatenate([[ECDF_FLOOR_S], settled, [ECDF_CEIL_S]])
+            y = np.concatenate([[0.0], share, [share[-1] if share.size else 0.0]])
+            colour, ls, marker = style[c]
+            thick = c == emphasize
+            ax.step(
+                x,
+                100 * y,
+                where="post",
+                color=colour,
+                ls=ls,
+                lw=2.6 if thick else 1.5,
+                label=c,
+                zorder=3 if thick else 2,
+            )
+            if share.size:
+                med = float(np.median([t if t is not None else np.inf for t in times]))
+                if np.isfinite(med):
+                    ax.plot([max(med, ECDF_FLOOR_S)], [50.0], marker=marker, color=colour, ms=7, ls="none", zorder=4)
+        ax.set_xscale("log")
+        ax.set_xlim(ECDF_FLOOR_S, ECDF_CEIL_S)
+        ax.xaxis.set_major_locator(FixedLocator(ticks))
+        ax.xaxis.set_minor_locator(NullLocator())
+        ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{1e3 * v:g}"))
+        ax.set_ylim(0, 102)
+        ax.axhline(50, color="0.75", lw=0.8, zorder=1)
+        ax.axhline(90, color="0.75", lw=0.8, ls="--", zorder=1)
+        ax.grid(True, which="major", alpha=0.3)
+        ax.set_title(f"{suite} ({stops} stops)", fontsize=12)
+    for ax in axes.ravel()[n:]:
+        ax.set_visible(False)
+    for ax in axes[-1]:
+        ax.set_xlabel("settling time into ±0.01 mm [ms]")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("stops settled [%]")
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.tight_layout(rect=(0, 0.12, 1, 1))
+    fig.legend(handles, labels, loc="center", bbox_to_anchor=(0.5, 0.085), ncol=min(len(labels), 6), frameon=False,
+               fontsize=11)  # fmt: skip
+    fig.text(0.5, 0.03, caption, ha="center", va="center", fontsize=9.5, color="0.25", wrap=True)
+    note = output_note(path)
+    fig.savefig(path, dpi=150)
     plt.close(fig)
     return note

@@ -130,3 +130,17 @@ def test_calibration_scan_cli():
     assert p_pi < 60 and fffo < 60
     bad = subprocess.run(run + ["--ratios", "x"], capture_output=True, text=True)
     assert bad.returncode == 2 and "--ratios" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_headline_figure_is_16_to_9_with_one_panel_per_suite(tmp_path):
+    pytest.importorskip("matplotlib")
+    import matplotlib.image as mpimg
+
+    from presliding_env.report import plot_settling_ecdf
+
+    by_suite = {s: evaluate(c, s, size="reduced") for s in ("paper", "settle") for c in ("p-pi",)}
+    by_suite["settle"] += evaluate("p-pi-fffo", "settle", size="reduced")
+    out = tmp_path / "compare.png"
+    assert plot_settling_ecdf(out, by_suite, "caption") == f"wrote {out}"
+    h, w = mpimg.imread(out).shape[:2]
+    assert (w, h) == (1920, 1080)
