@@ -351,8 +351,11 @@ def test_ctrl_c_in_baselines_is_one_line():
     import time
 
     cmd = [sys.executable, "-m", "baselines", "benchmark", "--suite", "settle", "--seeds", "0-200"]
+    # a background job of a non-interactive shell (how CI may start this run) ignores SIGINT, and
+    # a child inherits that; the child gets the default disposition back, as a terminal would give
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            env={**os.environ, "PYTHONPATH": str(ROOT)})  # fmt: skip
+                            env={**os.environ, "PYTHONPATH": str(ROOT)},
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))  # fmt: skip
     seen, deadline = b"", time.monotonic() + 300
     while b"2/201" not in seen and time.monotonic() < deadline and proc.poll() is None:
         ready, _, _ = select.select([proc.stderr], [], [], 1.0)
