@@ -147,3 +147,23 @@ def test_gms_reversal_never_flips_an_element():
     jumps = np.abs(np.diff(f))
     k_total = sum(make_friction("gms").stiffness_nm_mm)
     assert jumps.max() <= k_total * 0.002 * 1.0001  # at most the elastic change of one step
+
+
+def test_a_friction_model_no_kernel_implements_is_refused():
+    """A FrictionParams subclass with an unregistered model_id used to be simulated without
+    friction (every dispatch chain ends in the frictionless branch)."""
+    from dataclasses import dataclass
+    from typing import ClassVar
+
+    import pytest
+
+    import presliding_env as pe
+
+    @dataclass(frozen=True)
+    class Unregistered(pe.TwoSEPParams):
+        model_id: ClassVar[int] = 99
+
+    with pytest.raises(ValueError, match="model_id=99, which no kernel implements"):
+        pe.simulate(pe.settling_move(0.1, hold_s=0.02), "p-pi", friction=Unregistered())
+    with pytest.raises(ValueError, match="model_id=99"):
+        pe.make_friction(Unregistered())

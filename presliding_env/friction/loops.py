@@ -15,8 +15,8 @@ import numpy as np
 
 from .. import layout as L
 from .._validate import check_range
-from . import make_friction
 from .dispatch import friction_advance
+from .registry import make_friction
 
 
 def hysteresis(
