@@ -31,6 +31,7 @@ POLICY_ENV_KEYS = (
     "privileged",
     "symlog_obs",
     "friction",
+    "axis",
     "backlash_mm",
     "noise_std_mm",
     "quantize",

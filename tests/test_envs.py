@@ -230,3 +230,25 @@ def test_episode_length_follows_the_reference(distance):
         assert not terminated
     assert steps == n
     assert env.spec.max_episode_steps > 100 * 2000 + 1000  # the safety net is above any allowed hold
+
+
+def test_the_axis_is_an_env_keyword():
+    import presliding_env as pe
+
+    env = gym.make("PreslidingAxis-v0", axis=pe.AxisParams(kind="rigid")).unwrapped
+    env.reset(seed=0)
+    assert env.episode.params_info["axis"]["kind"] == "rigid"
+    env = gym.make("PreslidingAxis-v0", axis={"backlash_mm": 0.01, "motor_inertia": 2e-5}).unwrapped
+    env.reset(seed=0)
+    assert env.episode.params_info["axis"]["backlash_mm"] == 0.01
+    assert env.episode.params_info["axis"]["motor_inertia"] == 2e-5
+    assert gym.make("PreslidingAxis-v0").unwrapped.axis == pe.AxisParams()  # the paper's axis
+    for kwargs, match in (
+        ({"axis": {"bogus": 1}}, "unexpected keyword argument 'bogus'"),
+        ({"axis": {"backlash_mm": 5}}, "backlash_mm=5 is out of range"),
+        ({"axis": {}, "backlash_mm": 0.01}, "give backlash_mm inside axis"),
+        ({"axis": 3}, "must be an AxisParams or a dict"),
+        ({"axis": {"control_period_s": 1e-3}}, "sampled at 0.0005 s"),
+    ):
+        with pytest.raises(ValueError, match=match):
+            gym.make("PreslidingAxis-v0", **kwargs)

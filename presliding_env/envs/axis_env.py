@@ -15,7 +15,7 @@ from ..control import make_controller
 from ..friction import make_friction
 from ..moves import DutyCycleDistribution, MoveDistribution
 from ..params import AxisParams, SensorParams, build_params
-from ..references import Reference, paper_profile, settling_move
+from ..references import DEFAULT_TS, Reference, paper_profile, settling_move
 from .episode import Episode, step_info
 from .kernels import EP_K, env_step, new_episode_array
 from .observation import OBS_LIMIT, OBS_NAMES, PRIVILEGED_NAMES, SYMLOG_NAMES, observation_table
@@ -69,7 +69,9 @@ class PreslidingAxisEnv(gym.Env):
 
         ## Arguments
         ``base_controller`` ("p-pi", "pi-pi", "p-pi-fffo", "p-pi-fffo-ag", "none"), ``friction`` (name, params or
-        dict), ``backlash_mm``, ``max_residual_nm`` (0, 1.9], ``task`` ("settle", "profile", "duty"),
+        dict), ``axis`` (an :class:`~presliding_env.AxisParams` or a dict of its fields: a rigid axis, a
+        friction map, other inertias; default the paper's axis), ``backlash_mm`` (the default axis' backlash,
+        0.02 mm; or set it inside ``axis``), ``max_residual_nm`` (0, 1.9], ``task`` ("settle", "profile", "duty"),
         ``randomize`` (None, "mild", "wide" or a dict, see :mod:`presliding_env.envs.randomize`),
         ``privileged`` (bool), ``symlog_obs`` (bool: append the error and the velocity
         log-scaled, so a policy resolves microns near the target), ``w_action``, ``w_rate``,
@@ -86,7 +88,7 @@ class PreslidingAxisEnv(gym.Env):
         self,
         base_controller: str | dict[str, Any] = "p-pi",
         friction: Any = "2sep",
-        backlash_mm: float = 0.02,
+        backlash_mm: float | None = None,
         max_residual_nm: float = 0.2,
         task: str = "settle",
         randomize: Any = None,
@@ -100,12 +102,13 @@ class PreslidingAxisEnv(gym.Env):
         hold_s: float = 0.3,
         max_distance_mm: float = 50.0,
         render_mode: str | None = None,
+        axis: AxisParams | dict[str, Any] | None = None,
     ) -> None:
         from .randomize import make_randomizer
 
         self.controller = make_controller(base_controller)
         self.friction = make_friction(friction)
-        self.axis = AxisParams(backlash_mm=check_range("PreslidingAxisEnv", "backlash_mm", backlash_mm, 0.0, 1.0))
+        self.axis = _axis_of(axis, backlash_mm)
         self.max_residual_nm = check_range(
             "PreslidingAxisEnv", "max_residual_nm", max_residual_nm, 0.0, 1.9, low_open=True, unit="Nm"
         )
@@ -243,6 +246,29 @@ class PreslidingAxisEnv(gym.Env):
 
     def close(self) -> None:
         self.episode.n_recorded = 0
+
+
+def _axis_of(axis: Any, backlash_mm: float | None) -> AxisParams:
+    """The env's axis: ``axis`` (an AxisParams or a dict of its fields) or the default axis with
+    ``backlash_mm`` (0.02 mm if not given)."""
+    if axis is None:
+        b = 0.02 if backlash_mm is None else backlash_mm
+        return AxisParams(backlash_mm=check_range("PreslidingAxisEnv", "backlash_mm", b, 0.0, 1.0))
+    if backlash_mm is not None:
+        raise ValueError("PreslidingAxisEnv: give backlash_mm inside axis, not next to it")
+    if isinstance(axis, dict):
+        try:
+            axis = AxisParams(**axis)
+        except TypeError as exc:
+            raise ValueError(f"PreslidingAxisEnv.axis: {exc}; fields: presliding_env.AxisParams") from None
+    if not isinstance(axis, AxisParams):
+        raise ValueError(f"PreslidingAxisEnv.axis must be an AxisParams or a dict of its fields, got {axis!r}")
+    if abs(axis.control_period_s - DEFAULT_TS) > 1e-12:
+        raise ValueError(
+            f"PreslidingAxisEnv.axis.control_period_s={axis.control_period_s:g} s; the env's references are "
+            f"sampled at {DEFAULT_TS:g} s"
+        )
+    return axis
 
 
 def action_value(action: Any) -> float:
