@@ -308,6 +308,11 @@ def test_io_errors_are_one_line(tmp_path, capsys):
     assert code in (1, 2)  # 1: an OSError; 2: FileExistsError, like every other path mistake
     err = capsys.readouterr().err
     assert err.startswith("error: ") and "Traceback" not in err and len(err.strip().splitlines()) == 1
+    too_long = tmp_path / ("x" * 300 + ".json")  # ENAMETOOLONG: an OSError of no narrower kind
+    assert _main(["evaluate", "--model", str(ROOT / "agents" / "zoo" / "sac-ppi"), "--size", "reduced",
+                  "--json", str(too_long)]) == 1  # fmt: skip
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and "Traceback" not in err and len(err.strip().splitlines()) == 1
     run = tmp_path / "r"
     run.mkdir()
     (run / "vecnormalize.pkl").write_bytes(b"\x80\x04garbage")
