@@ -209,7 +209,8 @@ FLOAT_RANGES = {
     "target_noise_clip": (0.0, 10.0, False),
     "noise_std": (0.0, 10.0, False),
 }
-ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu")  # policy_kwargs.activation_fn, by name
+# policy_kwargs.activation_fn by name → the torch.nn class it stands for
+ACTIVATIONS = {"tanh": "Tanh", "relu": "ReLU", "elu": "ELU", "leaky_relu": "LeakyReLU"}
 MAX_LAYER_WIDTH = 4096
 
 

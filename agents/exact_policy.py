@@ -177,29 +177,23 @@ def compile_policy(policy: Any) -> tuple[np.ndarray, np.ndarray, int, int]:
         raise UnsupportedPolicy(f"action space {type(space).__name__} (only Box)")
     low = np.asarray(space.low, dtype=np.float64).ravel()
     high = np.asarray(space.high, dtype=np.float64).ravel()
-    if hasattr(policy, "mlp_extractor") and hasattr(policy, "action_net"):  # PPO, A2C
-        if getattr(policy, "use_sde", False) and not policy.squash_output:
-            pass  # gSDE's deterministic action is still the mean
-        n_in = _features_in(policy, policy.pi_features_extractor)
-        prog = _Program(n_in)
+    if hasattr(policy, "mlp_extractor") and hasattr(policy, "action_net"):  # PPO, A2C: the mean (gSDE too)
+        prog = _Program(_features_in(policy, policy.pi_features_extractor))
         _add_module(prog, policy.mlp_extractor.policy_net, "mlp_extractor.policy_net")
         _add_module(prog, policy.action_net, "action_net")
         squash = bool(policy.squash_output)
     elif hasattr(policy, "actor") and hasattr(policy.actor, "mu"):  # SAC, TQC, CrossQ, TD3
         actor = policy.actor
-        n_in = _features_in(policy, actor.features_extractor)
-        prog = _Program(n_in)
-        if hasattr(actor, "latent_pi"):  # squashed Gaussian: mode = tanh(mu(latent))
-            _add_module(prog, actor.latent_pi, "actor.latent_pi")
-            _add_module(prog, actor.mu, "actor.mu")
-            prog.add(OP_TANH)
-        else:  # TD3: mu ends in its own Tanh
-            _add_module(prog, actor.mu, "actor.mu")
-        squash = False
         if not policy.squash_output:
             raise UnsupportedPolicy("an actor policy without squash_output")
-        prog.add(OP_UNSCALE, None, low, high)
-        return _finish(prog, low.size)
+        prog = _Program(_features_in(policy, actor.features_extractor))
+        if hasattr(actor, "latent_pi"):  # squashed Gaussian: mode = tanh(mu(latent))
+            _add_module(prog, actor.latent_pi, "actor.latent_pi")
+        _add_module(prog, actor.mu, "actor.mu")  # TD3's mu ends in its own Tanh
+        squash = hasattr(actor, "latent_pi")
+        if not squash:
+            prog.add(OP_UNSCALE, None, low, high)
+            return _finish(prog, low.size)
     else:
         raise UnsupportedPolicy(f"policy class {type(policy).__name__}")
     if squash:

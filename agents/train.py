@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from .checkpoints import AtomicCheckpointCallback, Checkpoint, StopOnSignal, find_checkpoints, verify
-from .config import DEFAULT_ENV, ConfigError, algo_class, check_buildable, load_config, max_minutes
+from .config import ACTIVATIONS, DEFAULT_ENV, ConfigError, algo_class, check_buildable, load_config, max_minutes
 from .model_io import VECNORM_FILE, write_config
 from .run_lock import RunLock
 from .safe_io import (
@@ -59,9 +59,7 @@ def _materialize(kwargs: dict[str, Any]) -> dict[str, Any]:
     if isinstance(act, str):  # by name in a config: the torch module class
         from torch import nn
 
-        out["policy_kwargs"]["activation_fn"] = {
-            "tanh": nn.Tanh, "relu": nn.ReLU, "elu": nn.ELU, "leaky_relu": nn.LeakyReLU
-        }[act.lower()]  # fmt: skip
+        out["policy_kwargs"]["activation_fn"] = getattr(nn, ACTIVATIONS[act.lower()])
     if "noise_type" in out:
         import numpy as np
         from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise

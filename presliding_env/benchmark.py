@@ -63,8 +63,7 @@ def make_suite(name: str, seed: int = 0, size: str = "full") -> list[Scenario]:
     ``paper``: the Fig. 8 style profile, all five stops scored.
     ``duty``: 24 seeded duty cycles (8 reduced), every stop scored, a third on a mismatched plant.
     """
-    if not isinstance(size, str) or size not in SIZES:
-        raise ValueError(f"size={size!r} is unknown; choose one of {', '.join(map(repr, SIZES))}")
+    _check_size(size)
     rng = np.random.default_rng(seed)
     n = 18 if size == "full" else 6
     if name == "paper":
@@ -121,6 +120,11 @@ SUITES = ("paper", "settle", "robust", "duty")
 SIZES = ("full", "reduced")
 
 
+def _check_size(size: Any) -> None:
+    if not isinstance(size, str) or size not in SIZES:
+        raise ValueError(f"size={size!r} is unknown; choose one of {', '.join(map(repr, SIZES))}")
+
+
 def _records_from_trajectory(
     controller_name: str, scenario: Scenario, seed: int, tr: Trajectory, extra: dict[str, Any] | None = None
 ) -> list[dict[str, Any]]:
@@ -171,8 +175,7 @@ def evaluate(
     seed selects the scenario draw and the noise stream.
     """
     records: list[dict[str, Any]] = []
-    if not isinstance(size, str) or size not in SIZES:
-        raise ValueError(f"size={size!r} is unknown; choose one of {', '.join(map(repr, SIZES))}")
+    _check_size(size)
     seeds = list(seeds)
     if not isinstance(suite, str):
         suite = list(suite)

@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from ._jit import kernel
-from ._validate import check_choice, check_int, check_range, store
+from ._validate import check_choice, check_int, check_range, checked, store
 from .metrics import move_metrics
 from .references import Reference
 from .simulate import Trajectory, simulate_batch
@@ -112,10 +112,10 @@ class ILC:
         o = "ILC"
         if not isinstance(self.base, str):
             raise ValueError(f"ILC.base must be a controller name, got {self.base!r}")
-        store(self, "base", check_choice(o, "base", self.base, ILC_BASES))
-        store(self, "gain_nm_mm", check_range(o, "gain_nm_mm", self.gain_nm_mm, 0.0, 100.0, unit="Nm/mm"))
-        store(self, "d_gain_nm_s_mm", check_range(o, "d_gain_nm_s_mm", self.d_gain_nm_s_mm, 0.0, 1.0, unit="Nm·s/mm"))
-        store(self, "lead_steps", check_int(o, "lead_steps", self.lead_steps, 0, 100))
+        checked(self, o, "base", check_choice, ILC_BASES)
+        checked(self, o, "gain_nm_mm", check_range, 0.0, 100.0, unit="Nm/mm")
+        checked(self, o, "d_gain_nm_s_mm", check_range, 0.0, 1.0, unit="Nm·s/mm")
+        checked(self, o, "lead_steps", check_int, 0, 100)
         if (
             isinstance(self.q_cutoff_hz, (int, float))
             and not isinstance(self.q_cutoff_hz, bool)
@@ -123,12 +123,10 @@ class ILC:
         ):
             store(self, "q_cutoff_hz", math.inf)
         else:
-            q = check_range(o, "q_cutoff_hz", self.q_cutoff_hz, 0.0, 1000.0, low_open=True, unit="Hz (or inf)")
-            store(self, "q_cutoff_hz", q)
+            checked(self, o, "q_cutoff_hz", check_range, 0.0, 1000.0, low_open=True, unit="Hz (or inf)")
         if self.window_before_stop_s is not None:
-            w = check_range(o, "window_before_stop_s", self.window_before_stop_s, 0.0, 10.0, unit="s (or None)")
-            store(self, "window_before_stop_s", w)
-        store(self, "limit_nm", check_range(o, "limit_nm", self.limit_nm, 0.0, 1.9, low_open=True, unit="Nm"))
+            checked(self, o, "window_before_stop_s", check_range, 0.0, 10.0, unit="s (or None)")
+        checked(self, o, "limit_nm", check_range, 0.0, 1.9, low_open=True, unit="Nm")
 
     @property
     def name(self) -> str:

@@ -187,14 +187,12 @@ class PreslidingAxisEnv(gym.Env):
                 f"reset options: axis.control_period_s={axis.control_period_s:g} s differs from the reference's "
                 f"dt={ref.dt:g} s; the env's references are sampled at {ref.dt:g} s"
             )
-        self._begin_episode(build_params(axis, friction, sensors, self.controller), ref, params_info, axis)
+        self._begin_episode(build_params(axis, friction, sensors, self.controller), ref, params_info)
         return self.episode.obs.astype(np.float32), self._info(-1)
 
-    def _begin_episode(
-        self, p: np.ndarray, ref: Reference, params_info: dict[str, Any] | None = None, axis: AxisParams | None = None
-    ) -> None:
+    def _begin_episode(self, p: np.ndarray, ref: Reference, params_info: dict[str, Any] | None = None) -> None:
         # the whole-torque action scales by this episode's torque limit (a replayed plant may have its own)
-        scale = self.torque_scale if axis is None or self.controller.name != "none" else axis.torque_limit_nm
+        scale = float(p[L.U_MAX]) if self.controller.name == "none" else self.max_residual_nm
         scalars = new_episode_array(
             scale, self.w_action, self.w_rate, self.privileged, self.w_overshoot, self.symlog_at
         )

@@ -127,7 +127,6 @@ class PreslidingAxisVectorEnv(VectorEnv):
         self._step_k = np.zeros(n)
         self._distance = np.zeros(n)
         self.record: np.ndarray | None = None  # (n, steps, N_REC) when recording (benchmark)
-        self._rows_needed = np.zeros(n, dtype=np.int64)  # each sub-env's reference length
         self._was_reset = False
 
     # -- episode set-up -----------------------------------------------------------------------
@@ -164,7 +163,6 @@ class PreslidingAxisVectorEnv(VectorEnv):
         _, info = e.reset(seed=seed, options=options)
         e.episode.move_into(self._states[i], self._params[i], self._ep[i], self._obs[i])
         self._distance[i] = e.episode.move.distance_mm
-        self._rows_needed[i] = e.episode.reference.n_steps
         self._elapsed[i] = 0
         if e.episode.x_ref.size > self._width:
             self._ensure_width(e.episode.x_ref.size + REF_PAD)
@@ -206,14 +204,15 @@ class PreslidingAxisVectorEnv(VectorEnv):
         """The kernel writes row k (the step each sub-env is at) into ``record``: it must have the
         rows (``need`` = the largest such k + 1) and the layout the kernel assumes."""
         r, n = self.record, self.num_envs
-        ok = isinstance(r, np.ndarray) and r.dtype == np.float64 and r.ndim == 3 and r.flags.c_contiguous
-        if not ok or r is None or r.shape[0] != n or r.shape[1] < need or r.shape[2] != N_REC:
-            got = f"{r.dtype} array of shape {r.shape}" if isinstance(r, np.ndarray) else type(r).__name__
-            raise ValueError(
-                f"record must be a C-contiguous float64 array of shape ({n}, ≥{need}, {N_REC}) (num_envs, the steps "
-                f"to record, columns), e.g. np.zeros(({n}, {int(self._rows_needed.max())}, {N_REC})) for whole "
-                f"episodes; got {got}"
-            )
+        if isinstance(r, np.ndarray) and r.dtype == np.float64 and r.flags.c_contiguous and r.ndim == 3:
+            if r.shape[0] == n and r.shape[1] >= need and r.shape[2] == N_REC:
+                return
+        got = f"{r.dtype} array of shape {r.shape}" if isinstance(r, np.ndarray) else type(r).__name__
+        whole = max(e.episode.reference.n_steps for e in self.envs)
+        raise ValueError(
+            f"record must be a C-contiguous float64 array of shape ({n}, ≥{need}, {N_REC}) (num_envs, the steps "
+            f"to record, columns), e.g. np.zeros(({n}, {whole}, {N_REC})) for whole episodes; got {got}"
+        )
 
     def step(self, actions):
         if not self._was_reset:
