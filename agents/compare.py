@@ -9,7 +9,8 @@ from pathlib import Path
 from typing import Any
 
 from baselines.report import format_table, plot_settling_ecdf, write_json
-from presliding_env.benchmark import evaluate, summarize
+from presliding_env.benchmark import LIMIT, add_normalised_scores, evaluate, summarize
+from presliding_env.oracle import has_stored_plans
 
 from .model_io import Agent, load_agent
 
@@ -38,6 +39,8 @@ def benchmark_records(
     if with_references:
         for c in REFERENCE_CONTROLLERS:
             records += evaluate(c, suite, seeds, size=size)
+        if all(has_stored_plans(suite, s, size) for s in seeds):
+            records += evaluate(LIMIT, suite, seeds, size=size)
     for a in agents:
         records += evaluate(a, suite, seeds, name=a.name, size=size)
     return records
@@ -56,7 +59,7 @@ def ratio_lines(summary: list[dict[str, Any]], reference: str = "p-pi-fffo") -> 
 
     lines = []
     for x in summary:
-        if x["controller"] in ("p-pi", reference):
+        if x["controller"] in ("p-pi", reference) or x.get("privileged"):
             continue
         med = ratio(x["median_settling_time_s"], ref["median_settling_time_s"])
         lines.append(
@@ -85,11 +88,16 @@ def run_compare(
         by_suite[suite] = records
         title = f"suite={suite} seeds={seeds[0]}..{seeds[-1]} ({time.perf_counter() - t0:.1f} s)"
         summary = summarize(records)
+        add_normalised_scores(summary)
         echo(format_table(summary, title))
         echo(ratio_lines(summary) + "\n")
     if json_path is not None:
         allrec = [dict(r, suite=s) for s, rs in by_suite.items() for r in rs]
-        summary = [dict(x, suite=s) for s, rs in by_suite.items() for x in summarize(rs)]
+        summary = []
+        for s, rs in by_suite.items():
+            rows = summarize(rs)
+            add_normalised_scores(rows)
+            summary += [dict(x, suite=s) for x in rows]
         echo(write_json(json_path, allrec, summary))
     if plot_path is not None:
         seeds_text = f"seed {seeds[0]}" if len(seeds) == 1 else f"seeds {seeds[0]}–{seeds[-1]}"

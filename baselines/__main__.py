@@ -10,7 +10,8 @@ from pathlib import Path
 
 from baselines.cli_args import name_list, parse_seeds
 from baselines.report import format_table, output_note, plot_settling_vs_distance, write_csv, write_json
-from presliding_env.benchmark import SUITES, evaluate, summarize
+from presliding_env.benchmark import LIMIT, SUITES, add_normalised_scores, evaluate, summarize
+from presliding_env.oracle import has_stored_plans
 
 CONTROLLERS = ("p-pi", "pi-pi", "p-pi-fffo", "p-pi-fffo-ag")  # the default rows
 TWO_DOF_NAMES = ("p-pi-2dof", "p-pi-fffo-2dof", "p-pi-fffo-ag-2dof")
@@ -46,13 +47,26 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
             c, args.suite, args.seeds, progress=progress_printer(f"{c:>10}"), size=args.size,
             ilc_iterations=args.ilc_iterations,
         )  # fmt: skip
+    limit_note = ""
+    if args.limit != "off":
+        stored = all(has_stored_plans(args.suite, s, args.size) for s in args.seeds)
+        if stored or args.limit == "plan":
+            records += evaluate(LIMIT, args.suite, args.seeds, size=args.size)
+        else:
+            limit_note = (
+                f"limit: not stored for suite {args.suite} seeds {args.seeds[0]}..{args.seeds[-1]} ({args.size}); "
+                "--limit plan plans it (minutes; needs pip install 'presliding-env[limit]')"
+            )
     if args.max_distance is not None:
         records = [r for r in records if abs(r["distance_mm"]) <= args.max_distance]
         if not records:
             raise ValueError(f"--max-distance {args.max_distance} mm leaves no move of suite {args.suite}")
     summary = summarize(records, by=None if args.by == "controller" else args.by)
+    add_normalised_scores(summary)
     title = f"suite={args.suite} seeds={args.seeds[0]}..{args.seeds[-1]} ({time.perf_counter() - t0:.1f} s)"
     print(format_table(summary, title, table_side=args.table))
+    if limit_note:
+        print(limit_note)
     if args.json:
         print(write_json(args.json, records, summary))
     if args.csv:
@@ -162,6 +176,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--ilc-iterations", type=iterations, default=40,
         help="repetitions p-pi-ilc / p-pi-fffo-ilc learn each scenario's reference before the scored one (default 40)",
     )  # fmt: skip
+    b.add_argument(
+        "--limit", choices=("auto", "plan", "off"), default="auto",
+        help="the limit row (privileged planner) and the normalised scores: auto = when its plans are stored "
+        "(every suite at seed 0, full size), plan = plan it when they are not (minutes), off",
+    )  # fmt: skip
     b.add_argument("--json", type=Path, help="write records + summary as JSON")
     b.add_argument("--csv", type=Path, help="write records as CSV")
     b.add_argument("--plot", type=Path, help="write settling time vs distance PNG")
@@ -212,6 +231,17 @@ def build_parser() -> argparse.ArgumentParser:
     idf.add_argument("--min-speed", type=float, default=20.0, help="fit samples faster than this [mm/s] (default 20)")
     idf.add_argument("--out", type=Path, help="write the fit and the FFFO's nominal model as JSON")
     idf.set_defaults(func=cmd_identify)
+    lim = sub.add_parser(
+        "limit",
+        help="the limit of each suite (privileged planner: exact plant, whole reference, torque limit)",
+        description="Print the limit's table per suite from the stored plans (seed 0, full suites); --write plans "
+        "them anew (minutes; needs the cmaes package: pip install 'presliding-env[limit]') and stores the plans "
+        "and the figures they give (presliding_env/data/).",
+    )
+    lim.add_argument("--suites", type=name_list(SUITES, "suite(s)"), default=list(SUITES), help="comma list")
+    lim.add_argument("--write", action="store_true", help="plan the suites at seed 0 and store plans and figures")
+    lim.add_argument("--workers", type=int, default=2, help="planning processes (default 2)")
+    lim.set_defaults(func=cmd_limit)
     f = sub.add_parser("figures", help="list every figure of the README and docs/ with the command that makes it")
     f.add_argument("--regenerate", action="store_true", help="re-run the commands of the figures that need no training")
     f.set_defaults(func=cmd_figures)
@@ -234,6 +264,22 @@ def cmd_identify(args: argparse.Namespace) -> int:
         print(output_note(args.out))
         args.out.write_text(json.dumps({"rigid_fit": fit.to_dict(), "fffo": nominal}, indent=1))
         print(f"  load with presliding_env.PPIFFFO(**json.load(open({str(args.out)!r}))['fffo'])")
+    return 0
+
+
+def cmd_limit(args: argparse.Namespace) -> int:
+    from baselines.limit import plan_and_store
+
+    if args.write:
+        plan_and_store(args.suites, n_workers=args.workers)
+        return 0
+    for suite in args.suites:
+        if not has_stored_plans(suite, 0):
+            print(f"suite {suite}: no stored plans; python -m baselines limit --write --suites {suite}")
+            continue
+        summary = summarize(evaluate(LIMIT, suite) + evaluate("p-pi-fffo", suite))
+        add_normalised_scores(summary)
+        print(format_table(summary, f"suite={suite} seed=0 (stored plans)") + "\n")
     return 0
 
 

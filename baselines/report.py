@@ -12,7 +12,14 @@ import numpy as np
 
 
 def _row_label(s: dict[str, Any]) -> str:
-    return f"{s['controller']} / {s['group']}" if "group" in s else str(s["controller"])
+    name = f"{s['controller']}‡" if s.get("privileged") else str(s["controller"])
+    return f"{name} / {s['group']}" if "group" in s else name
+
+
+def _score(x: float) -> str:
+    if math.isnan(x):
+        return "–"
+    return "−∞" if x == -math.inf else f"{x:+.2f}"
 
 
 def format_table(summary: list[dict[str, Any]], title: str = "", table_side: bool = False) -> str:
@@ -26,6 +33,9 @@ def format_table(summary: list[dict[str, Any]], title: str = "", table_side: boo
     width = max([26 if grouped else 14] + [len(_row_label(s)) + 2 for s in summary])
     label = "controller / group" if grouped else "controller"
     head = f"{label:<{width}}{'moves':>7}{'settled':>9}{'median ms':>11}{'p90 ms':>9}{'overshoot µm':>14}"
+    scored = any("score_median" in r for r in summary)
+    if scored:
+        head += f"{'score med':>11}{'score p90':>11}"
     if table_side:
         head += f"{'table settled':>15}{'table median':>14}{'table p90':>11}{'table |e| µm':>14}"
     lines = ([title] if title else []) + [head, "-" * len(head)]
@@ -35,6 +45,11 @@ def format_table(summary: list[dict[str, Any]], title: str = "", table_side: boo
             f"{ms(s['median_settling_time_s']):>11}{ms(s['p90_settling_time_s']):>9}"
             f"{1e3 * s['median_overshoot_mm']:>14.1f}"
             + (
+                f"{_score(s.get('score_median', math.nan)):>11}{_score(s.get('score_p90', math.nan)):>11}"
+                if scored
+                else ""
+            )
+            + (
                 f"{100 * s['table_fraction_settled']:>14.0f}%{ms(s['table_median_settling_time_s']):>14}"
                 f"{ms(s['table_p90_settling_time_s']):>11}{1e3 * s['table_median_abs_final_error_mm']:>14.1f}"
                 if table_side and "table_fraction_settled" in s
@@ -42,6 +57,10 @@ def format_table(summary: list[dict[str, Any]], title: str = "", table_side: boo
             )
         )
     notes = [_rules_note(r) for r in summary if r.get("rule_breaks")]
+    if any(r.get("privileged") for r in summary):
+        notes.append("‡ privileged, not a competitor: the limit knows the exact plant and the whole reference")
+    if scored:
+        notes.append("score: (T_FFFO − T) / (T_FFFO − T_limit) of the median and the p90; 0 = P-PI-FFFO, 1 = the limit")
     return "\n".join(lines + [n for n in notes if n])
 
 
@@ -50,7 +69,7 @@ def _rules_note(row: dict[str, Any]) -> str:
     return (
         f"rules: {_row_label(row)} broke them on {row['rule_breaks']} of {row['moves']} moves "
         f"(moved up to {1e3 * row['max_motion_before_start_mm']:.1f} µm toward the target before the "
-        f"reference started; led the reference by up to {1e3 * row['max_lead_mm']:.1f} µm)"
+        f"reference started; passed the target by up to {1e3 * row.get('max_overrun_mm', 0.0):.1f} µm while it moved)"
     )
 
 
@@ -144,7 +163,8 @@ def plot_settling_ecdf(
 ) -> str:
     """The headline figure: per suite, the share of stops settled within t (an ECDF over all
     scored stops, log t); a curve that ends below 100 % has stops that never settled.  16:9,
-    one legend, ``caption`` under the panels; ``emphasize`` (the FFFO) drawn thick."""
+    one legend, ``caption`` under the panels; ``emphasize`` (the FFFO) drawn thick, the limit
+    (records marked ``privileged``) black and dotted."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -152,7 +172,10 @@ def plot_settling_ecdf(
     from matplotlib.ticker import FixedLocator, FuncFormatter, NullLocator
 
     controllers = list(dict.fromkeys(r["controller"] for rs in by_suite.values() for r in rs))
-    style = {c: _STYLES[i % len(_STYLES)] for i, c in enumerate(controllers)}
+    limit_names = {r["controller"] for rs in by_suite.values() for r in rs if r.get("privileged")}
+    competitors = [c for c in controllers if c not in limit_names]
+    style = {c: _STYLES[i % len(_STYLES)] for i, c in enumerate(competitors)}
+    style.update({c: ("#000000", (0, (1, 1.5)), "D") for c in limit_names})  # the limit: black, dotted
     n = len(by_suite)
     cols = 2 if n > 1 else 1
     rows = (n + cols - 1) // cols
@@ -170,7 +193,7 @@ def plot_settling_ecdf(
             x = np.concatenate([[ECDF_FLOOR_S], settled, [ECDF_CEIL_S]])
             y = np.concatenate([[0.0], share, [share[-1] if share.size else 0.0]])
             colour, ls, marker = style[c]
-            thick = c == emphasize
+            thick = c == emphasize or c in limit_names
             ax.step(
                 x,
                 100 * y,
@@ -178,7 +201,7 @@ def plot_settling_ecdf(
                 color=colour,
                 ls=ls,
                 lw=2.6 if thick else 1.5,
-                label=c,
+                label=f"{c} ‡ (privileged)" if c in limit_names else c,
                 zorder=3 if thick else 2,
             )
             if share.size:

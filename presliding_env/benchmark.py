@@ -11,6 +11,7 @@ friction and reference.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -27,6 +28,7 @@ from .params import AxisParams, SensorParams
 from .references import Reference, paper_profile
 from .simulate import Trajectory, simulate_batch
 
+LIMIT = "limit"  # the privileged planner's name in evaluate() and the tables
 SUITE_VERSION = "3"  # 3: mismatched plants draw a computation delay; settled = stays 20 ms in the band
 # 2: robust/duty plants vary friction along the stroke; 2SEP memory, refined impacts
 
@@ -138,7 +140,7 @@ def _check_size(size: Any) -> None:
 # Benchmark rules, checked on every scored move from the encoder (what a drive measures):
 PRE_START_WINDOW_S = 0.01  # 1. an axis inside the band in this window before the reference starts
 MAX_MOTION_BEFORE_START_MM = BAND_MM  # may not move toward the move's target by more than the band;
-MAX_LEAD_MM = BAND_MM  # 2. while the reference moves, the axis may not pull ahead of it by more than the band
+MAX_OVERRUN_MM = BAND_MM  # 2. while the reference moves, the axis may not pass the move's target by more than the band
 
 
 def rule_figures(tr: Trajectory, move: Any, dt: float) -> dict[str, Any]:
@@ -147,10 +149,13 @@ def rule_figures(tr: Trajectory, move: Any, dt: float) -> dict[str, Any]:
     * ``motion_before_start_mm``: how far the encoder moves toward the move's target in the
       10 ms before its reference starts, if it was inside the band of the holding reference at
       the window's start (0 otherwise: an axis still finishing the previous move is not judged);
+    * ``overrun_mm``: how far the encoder passes the move's target while the reference moves
+      (beyond where it started, if it started past it);
     * ``peak_lead_mm``: how far the encoder pulls ahead of the moving reference, beyond the lead
-      it had when the reference started (an overshoot of the previous move is not a lead);
+      it had when the reference started (no rule: braking into the target at the torque limit
+      leads a reference that moves at full speed until its last sample);
     * ``peak_tracking_error_mm``: the largest |x_ref − x̂| while the reference moves;
-    * ``obeys_rules``: both of the first two within the band.
+    * ``obeys_rules``: the first two within the band.
     """
     d = 1.0 if move.distance_mm > 0 else -1.0
     x, xr = tr.x_meas_mm, tr.x_ref_mm
@@ -162,11 +167,14 @@ def rule_figures(tr: Trajectory, move: Any, dt: float) -> dict[str, Any]:
     ahead = d * (x[during] - xr[during])
     lead = float(max(0.0, np.max(ahead) - max(0.0, ahead[0]))) if ahead.size else 0.0
     peak = float(np.max(np.abs(ahead))) if ahead.size else 0.0
+    past = d * (x[during] - move.target_mm)
+    overrun = float(max(0.0, np.max(past) - max(0.0, past[0]))) if past.size else 0.0
     return {
         "motion_before_start_mm": before,
+        "overrun_mm": overrun,
         "peak_lead_mm": lead,
         "peak_tracking_error_mm": peak,
-        "obeys_rules": bool(before <= MAX_MOTION_BEFORE_START_MM and lead <= MAX_LEAD_MM),
+        "obeys_rules": bool(before <= MAX_MOTION_BEFORE_START_MM and overrun <= MAX_OVERRUN_MM),
     }
 
 
@@ -228,6 +236,7 @@ def evaluate(
         bad = [i for i, sc in enumerate(suite) if not isinstance(sc, Scenario)]
         if bad:
             raise ValueError(f"suite must be a suite name or a list of Scenario; entry {bad[0]} is {suite[bad[0]]!r}")
+    is_limit = isinstance(policy_or_controller, str) and policy_or_controller == LIMIT
     is_policy = hasattr(policy_or_controller, "predict") and not isinstance(policy_or_controller, (str, Controller))
     cname = name or (
         _controller_name(policy_or_controller) if not isinstance(policy_or_controller, str) else policy_or_controller
@@ -238,8 +247,18 @@ def evaluate(
         numba.set_num_threads(max(1, min(n_workers, numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
     for i, seed in enumerate(seeds):
         scenarios = make_suite(suite, seed, size) if isinstance(suite, str) else list(suite)
-        ilc = make_ilc(policy_or_controller)
-        if ilc is not None:
+        ilc = None if is_limit else make_ilc(policy_or_controller)
+        if is_limit:
+            from .oracle import suite_plans
+
+            plans = suite_plans(suite if isinstance(suite, str) else None, scenarios, seed, size)
+            trs = simulate_batch(
+                [sc.reference for sc in scenarios], "none", [sc.axis for sc in scenarios],
+                [sc.friction for sc in scenarios], [sc.sensors for sc in scenarios], seed=seed, residuals_nm=plans,
+            )  # fmt: skip
+            for sc, tr in zip(scenarios, trs, strict=True):
+                records += _records_from_trajectory(cname, sc, seed, tr, {"privileged": True})
+        elif ilc is not None:
             trs, _ = learn(
                 ilc,
                 [sc.reference for sc in scenarios],
@@ -301,7 +320,7 @@ def _times(rs: list[dict[str, Any]], key: str) -> np.ndarray:
 def summarize(records: list[dict[str, Any]], by: str | None = None) -> list[dict[str, Any]]:
     """Per controller (and per approach history with ``by="approach"``, per |distance| band
     with ``by="distance"``): moves, fraction settled, median / p90 settling time (unsettled
-    count as +inf), median overshoot, median IAE, and the same settling figures and the median
+    count as +inf), median / p90 / max overshoot, median IAE, and the same settling figures and the median
     |final error| measured at the table (``table_*``) rather than at the motor encoder."""
     groupers = {None: None, "approach": approach_of, "distance": distance_band}
     if by not in groupers:
@@ -332,12 +351,17 @@ def summarize(records: list[dict[str, Any]], by: str | None = None) -> list[dict
                 median_settling_time_s=float(np.median(ts)),
                 p90_settling_time_s=float(np.quantile(ts, 0.9, method="higher")),
                 median_overshoot_mm=float(np.median([r["overshoot_mm"] for r in rs])),
+                p90_overshoot_mm=float(np.quantile([r["overshoot_mm"] for r in rs], 0.9, method="higher")),
+                max_overshoot_mm=float(max(r["overshoot_mm"] for r in rs)),
                 median_iae_mm_s=float(np.median([r["iae_mm_s"] for r in rs])),
             )
+            if any(r.get("privileged") for r in rs):
+                row["privileged"] = True
             if all("obeys_rules" in r for r in rs):
                 row.update(
                     rule_breaks=int(sum(not r["obeys_rules"] for r in rs)),
                     max_motion_before_start_mm=float(max(r["motion_before_start_mm"] for r in rs)),
+                    max_overrun_mm=float(max(r["overrun_mm"] for r in rs)),
                     max_lead_mm=float(max(r["peak_lead_mm"] for r in rs)),
                 )
             if all("table_settling_time_s" in r for r in rs):
@@ -350,3 +374,36 @@ def summarize(records: list[dict[str, Any]], by: str | None = None) -> list[dict
                 )
             out.append(row)
     return out
+
+
+def normalised_score(t: float, t_fffo: float, t_limit: float) -> float:
+    """(T_FFFO − T) / (T_FFFO − T_limit): 0 is the P-PI-FFFO, 1 the limit; −inf for a
+    controller whose figure is "never" (more unsettled stops than the quantile allows), NaN
+    when the FFFO is at the limit or itself "never"."""
+    if not (math.isfinite(t_fffo) and math.isfinite(t_limit)) or t_fffo <= t_limit:
+        return math.nan
+    if not math.isfinite(t):
+        return -math.inf
+    return (t_fffo - t) / (t_fffo - t_limit)
+
+
+def add_normalised_scores(summary: list[dict[str, Any]], reference: str = "p-pi-fffo", limit: str = LIMIT) -> bool:
+    """Add ``score_median`` and ``score_p90`` (:func:`normalised_score`) to every row of a
+    :func:`summarize` result that holds both ``reference`` and ``limit`` rows (matched by
+    group when grouped); returns whether it could."""
+
+    def key(r: dict[str, Any]) -> Any:
+        return r.get("group")
+
+    ref = {key(r): r for r in summary if r["controller"] == reference}
+    lim = {key(r): r for r in summary if r["controller"] == limit}
+    if not ref or not lim:
+        return False
+    for r in summary:
+        g = key(r)
+        if g not in ref or g not in lim:
+            continue
+        for q in ("median", "p90"):
+            f = f"{q}_settling_time_s"
+            r[f"score_{q}"] = normalised_score(r[f], ref[g][f], lim[g][f])
+    return True

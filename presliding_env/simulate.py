@@ -114,6 +114,14 @@ def simulate(
     return Trajectory(rec, reference, p, s)
 
 
+def batch_noise(params: np.ndarray, n_steps: int, seed: int | None) -> np.ndarray:
+    """The encoder-noise samples of a batch (one row per episode, zero where the episode has no
+    noise), as :func:`simulate_batch` draws them from ``seed``."""
+    noise = np.random.default_rng(seed).standard_normal((params.shape[0], n_steps))
+    noise[params[:, L.NOISE_STD] <= 0] = 0.0
+    return noise
+
+
 def simulate_batch(
     references: list[Reference],
     controllers: list[Any] | Any = "p-pi",
@@ -153,9 +161,7 @@ def simulate_batch(
         states[b], params[b] = prepare(ref, ctrl[b], ax[b], fr[b], se[b])
         x_ref[b, : ref.n_steps] = ref.x_ref_mm
         x_ref[b, ref.n_steps :] = ref.x_ref_mm[-1]
-    rng = np.random.default_rng(seed)
-    noise = rng.standard_normal((nb, n_max))
-    noise[params[:, L.NOISE_STD] <= 0] = 0.0
+    noise = batch_noise(params, n_max, seed)
     residual = np.zeros((nb, n_max))
     if residuals_nm is not None:
         if len(residuals_nm) != nb:

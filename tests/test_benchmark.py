@@ -148,7 +148,9 @@ def test_headline_figure_is_16_to_9_with_one_panel_per_suite(tmp_path):
 
 def test_rule_figures_of_one_move():
     """Motion toward the target before the reference starts counts for an axis inside the
-    band; a lead beyond the one at the reference's start counts; both against the band."""
+    band; passing the target while the reference moves counts; both against the band.  A
+    lead on the moving reference is recorded but breaks no rule (braking into the target
+    leads a reference that moves at full speed to its last sample)."""
     from types import SimpleNamespace
 
     from presliding_env.benchmark import rule_figures
@@ -159,7 +161,7 @@ def test_rule_figures_of_one_move():
     x_ref = np.concatenate([np.zeros(40), np.linspace(0.0, 1.0, 21)[1:], np.ones(40)])
     still = SimpleNamespace(x_meas_mm=x_ref - 0.002, x_ref_mm=x_ref)  # lags 2 µm everywhere
     assert rule_figures(still, move, dt) == {
-        "motion_before_start_mm": 0.0, "peak_lead_mm": 0.0,
+        "motion_before_start_mm": 0.0, "overrun_mm": 0.0, "peak_lead_mm": 0.0,
         "peak_tracking_error_mm": pytest.approx(0.002), "obeys_rules": True,
     }  # fmt: skip
     early = x_ref.copy()
@@ -170,9 +172,13 @@ def test_rule_figures_of_one_move():
     unsettled[:31] = 0.05  # 50 µm off at the window's start: still finishing the previous move
     assert rule_figures(SimpleNamespace(x_meas_mm=unsettled, x_ref_mm=x_ref), move, dt)["motion_before_start_mm"] == 0
     ahead = x_ref.copy()
-    ahead[45:60] += 0.02  # pulls 20 µm ahead of the moving reference
+    ahead[45:59] += 0.02  # pulls 20 µm ahead of the moving reference, short of the target
     f = rule_figures(SimpleNamespace(x_meas_mm=ahead, x_ref_mm=x_ref), move, dt)
-    assert f["peak_lead_mm"] == pytest.approx(0.02) and not f["obeys_rules"]
+    assert f["peak_lead_mm"] == pytest.approx(0.02) and f["overrun_mm"] == 0.0 and f["obeys_rules"]
+    past = x_ref.copy()
+    past[50:60] = 1.015  # at and 15 µm past the target while the reference still moves
+    f = rule_figures(SimpleNamespace(x_meas_mm=past, x_ref_mm=x_ref), move, dt)
+    assert f["overrun_mm"] == pytest.approx(0.015) and not f["obeys_rules"]
 
 
 def test_the_summary_flags_a_controller_that_anticipates_the_reference():
