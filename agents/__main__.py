@@ -1,4 +1,4 @@
-"""python -m agents {train,evaluate,compare,sweep,tune,curves,ship,convert}: learned residual compensators.
+"""python -m agents {train,evaluate,compare,sweep,tune,curves,ship,convert,export}: learned residual compensators.
 
 See ``--help`` of each subcommand.
 """
@@ -216,6 +216,14 @@ def cmd_curves(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_export(args: argparse.Namespace) -> int:
+    from .export import export
+
+    out = export(args.model, args.out, args.format)
+    print(f"wrote {out}: load with presliding_env.drive_policy.DrivePolicy.load({str(out)!r}) (numpy + numba only)")
+    return 0
+
+
 def _add_benchmark_output_args(parser: argparse.ArgumentParser, plot_help: str) -> None:
     """--seeds, --size, --json, --plot: shared by evaluate and compare."""
     parser.add_argument("--seeds", type=parse_seeds, default=[0], help="e.g. 0-4 or 0,3 (default 0)")
@@ -317,6 +325,15 @@ def build_parser() -> argparse.ArgumentParser:
     v = sub.add_parser("convert", help="convert a trusted older run's vecnormalize.pkl (a pickle) to vecnormalize.npz")
     v.add_argument("run", type=Path, help="run or zoo directory whose .pkl files you trust")
     v.set_defaults(func=cmd_convert)
+
+    x = sub.add_parser(
+        "export",
+        help="a trained policy as a torch-free drive plug-in (.npz for presliding_env.drive_policy.DrivePolicy)",
+    )
+    x.add_argument("--model", type=Path, required=True, help="run, checkpoint or zoo folder")
+    x.add_argument("--out", type=Path, required=True, help="the .npz file to write")
+    x.add_argument("--format", choices=("npz",), default="npz", help="npz (numpy weights, numba forward pass)")
+    x.set_defaults(func=cmd_export)
 
     k = sub.add_parser("curves", help="learning curves (settling time and return vs steps) of training runs")
     k.add_argument("runs", nargs="+", type=Path, help="run directories; runs of one algo are grouped over seeds")

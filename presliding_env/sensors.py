@@ -26,12 +26,11 @@ def lowpass(prev: float, x: float, ts: float, tau: float) -> float:
 
 
 @kernel
-def sensor_read(s, p, noise: float) -> None:
-    """Sample the position sensor (motor encoder, or a linear scale on the table); ``noise`` is a
-    standard-normal draw scaled by NOISE_STD."""
+def sensor_update(s, p, x: float) -> None:
+    """Take the reading ``x`` [mm] as this sample's measurement: previous values shift, the
+    difference velocity (optionally low-passed) is updated.  A drive-side loop calls it with
+    its own encoder reading (:class:`presliding_env.drive_policy.DrivePolicy`)."""
     ts = p[L.TS]
-    x_true = s[L.X_T] if p[L.FEEDBACK_TABLE] != 0.0 else s[L.X_M]
-    x = quantize(x_true + p[L.NOISE_STD] * noise, p[L.ENC_RES])
     if s[L.SENSOR_READY] == 0.0:
         s[L.X_MEAS_PREV] = x
         s[L.V_MEAS] = 0.0
@@ -43,3 +42,11 @@ def sensor_read(s, p, noise: float) -> None:
     s[L.X_MEAS] = x
     v_raw = (x - s[L.X_MEAS_PREV]) / ts
     s[L.V_MEAS] = lowpass(s[L.V_MEAS_PREV], v_raw, ts, p[L.VEL_TAU])
+
+
+@kernel
+def sensor_read(s, p, noise: float) -> None:
+    """Sample the position sensor (motor encoder, or a linear scale on the table); ``noise`` is a
+    standard-normal draw scaled by NOISE_STD."""
+    x_true = s[L.X_T] if p[L.FEEDBACK_TABLE] != 0.0 else s[L.X_M]
+    sensor_update(s, p, quantize(x_true + p[L.NOISE_STD] * noise, p[L.ENC_RES]))
