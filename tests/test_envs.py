@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import presliding_env  # noqa: F401  (registers the ids)
+from presliding_env import layout as L
 from presliding_env.benchmark import evaluate, make_suite
 from presliding_env.envs.episode import REWARD_KEYS
 
@@ -63,6 +64,29 @@ def test_same_seed_same_trajectory_and_randomization():
     c = rollout(gym.make("PreslidingAxis-v0", randomize="wide", noise_std_mm=1e-4), 8)
     np.testing.assert_array_equal(a, b)
     assert not np.array_equal(a, c)
+
+
+def test_a_drawn_computation_delay_reaches_the_plant_and_replays():
+    """randomize={"delay_probability": p}: about p of the episodes compute one period late; the
+    draw is in params_info, so a replay has it too; the other draws stay as without the key."""
+    env = gym.make("PreslidingAxis-v0", randomize={"friction_scale": (0.8, 1.2), "delay_probability": 0.5})
+    plain = gym.make("PreslidingAxis-v0", randomize={"friction_scale": (0.8, 1.2)})
+    delays = []
+    for seed in range(40):
+        env.reset(seed=seed)
+        plain.reset(seed=seed)
+        info = env.unwrapped.episode.params_info
+        delays.append(info["sensors"]["delay_steps"])
+        assert info["friction"] == plain.unwrapped.episode.params_info["friction"]
+        assert env.unwrapped.episode.params[L.DELAY] == delays[-1]
+    assert 10 <= sum(delays) <= 30
+    always = gym.make("PreslidingAxis-v0", randomize={"delay_probability": 1.0})
+    always.reset(seed=0)
+    params = always.unwrapped.episode.params_info
+    assert params["sensors"]["delay_steps"] == 1
+    replay = gym.make("PreslidingAxis-v0")
+    replay.reset(seed=0, options={"params": params})
+    assert replay.unwrapped.episode.params[L.DELAY] == 1
 
 
 def test_params_replay():

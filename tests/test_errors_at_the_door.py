@@ -19,6 +19,8 @@ from presliding_env.references import Move, Reference
         ({"noise_std_mm": (0.0, 1.1)}, r"randomize\['noise_std_mm'\] end 1.1.*noise_std_mm"),
         ({"inertia_scale": (0.0, 1.0)}, r"randomize\['inertia_scale'\] end 0.*inertia"),
         ({"models": []}, r"randomize\['models'\].*non-empty"),
+        ({"delay_probability": 1.5}, r"randomize\['delay_probability'\]=1.5 must be a number in \[0, 1\]"),
+        ({"delay_probability": True}, r"randomize\['delay_probability'\]"),
         ({"models": "gms"}, r"randomize\['models'\].*non-empty list"),
         ({"models": [{"model": "gms", "alpha": 0.5}]}, r"alpha must be a sequence"),
         ({"backlash_mm": 0.1}, r"must be a pair"),

@@ -6,6 +6,8 @@ A spec is a dict (or preset name "mild" / "wide") with optional keys::
     inertia_scale:  (lo, hi)      multiplies both inertias
     backlash_mm:    (lo, hi)
     noise_std_mm:   (lo, hi)
+    friction_map:   (lo, hi)      friction varying along the stroke, amplitude drawn in the range
+    delay_probability: p          one control period of computation delay with probability p
     models:         ["2sep", "gms", ...]   friction model drawn uniformly
 
 All draws come from the env's ``np_random``; the values are in ``env.unwrapped.episode.params_info``
@@ -33,7 +35,8 @@ PRESETS: dict[str, dict[str, Any]] = {
         "models": ["2sep", "gms", "lugre"],
     },
 }
-KEYS = ("friction_scale", "inertia_scale", "backlash_mm", "noise_std_mm", "friction_map", "models")
+PAIR_KEYS = ("friction_scale", "inertia_scale", "backlash_mm", "noise_std_mm", "friction_map")
+KEYS = (*PAIR_KEYS, "delay_probability", "models")
 
 
 class Randomizer:
@@ -48,7 +51,12 @@ class Randomizer:
         unknown = set(self.spec) - set(KEYS)
         if unknown:
             raise ValueError(f"randomize keys {sorted(unknown)} unknown; known: {list(KEYS)}")
-        for k in KEYS[:-1]:
+        if "delay_probability" in self.spec:
+            q = self.spec["delay_probability"]
+            if isinstance(q, bool) or not isinstance(q, (int, float)) or not 0.0 <= float(q) <= 1.0:
+                raise ValueError(f"randomize['delay_probability']={q!r} must be a number in [0, 1]")
+            self.spec["delay_probability"] = float(q)
+        for k in PAIR_KEYS:
             if k in self.spec:
                 try:
                     lo, hi = (float(x) for x in self.spec[k])
@@ -67,7 +75,7 @@ class Randomizer:
     def _check_extremes(self) -> None:
         """Build the plant at both ends of every range, for every model: a draw can never fail."""
         sp = self.spec
-        ends = {k: sp.get(k, (None, None)) for k in KEYS[:-1]}
+        ends = {k: sp.get(k, (None, None)) for k in PAIR_KEYS}
         models = getattr(self, "models", [self.base_friction])
         base = self.base_axis
         for k, (lo, hi) in ends.items():
@@ -116,6 +124,8 @@ class Randomizer:
             sensors = replace(sensors, noise_std_mm=u("noise_std_mm", sensors.noise_std_mm))
             if "friction_map" in sp:  # friction varying along the stroke, up to the drawn amplitude
                 axis = replace(axis, friction_map=FrictionMap.random(rng, u("friction_map", 0.0)))
+            if "delay_probability" in sp:  # drawn last: the other draws stay as they were without it
+                sensors = replace(sensors, delay_steps=int(rng.random() < sp["delay_probability"]))
         info = {"axis": axis.to_dict(), "friction": friction.to_dict(), "sensors": sensors.to_dict()}
         return axis, friction, sensors, info
 
