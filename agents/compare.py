@@ -104,7 +104,8 @@ def run_compare(
         caption = (
             f"Benchmark {seeds_text}, {size} suites. Each curve: the share of a controller's stops "
             "settled into ±0.01 mm within t after the reference stopped; marker at its median; a curve ending "
-            "below 100 % has stops that never settled. paper: the Fig. 8 profile; settle: single moves 0.01–200 mm "
+            "below 100 % has stops that never settled; limit ‡: a privileged planner (exact plant, whole reference). "
+            "paper: the Fig. 8 profile; settle: single moves 0.01–200 mm "
             "after three approach histories; robust: the same on mismatched plants; duty: cycles of 1–6 moves."
         )
         echo(plot_settling_ecdf(plot_path, by_suite, caption))

@@ -6,7 +6,6 @@ from __future__ import annotations
 import json
 import time
 from collections.abc import Callable, Sequence
-from pathlib import Path
 from typing import Any
 
 from presliding_env import oracle
@@ -36,8 +35,9 @@ def plan_and_store(
         oracle.write_plans({key: ([sc.name for sc in scenarios], plans)})
         row = summarize(evaluate(LIMIT, suite, [seed], size=size))[0]
         figures[f"v{SUITE_VERSION}/{suite}" if (seed, size) == (0, "full") else key] = figures_of(row)
-        echo(f"{suite}: planned {len(scenarios)} scenarios in {time.perf_counter() - t0:.0f} s; "
-             f"median {1e3 * row['median_settling_time_s']:.1f} ms, p90 {1e3 * row['p90_settling_time_s']:.1f} ms")  # fmt: skip
+        med, p90 = 1e3 * row["median_settling_time_s"], 1e3 * row["p90_settling_time_s"]
+        took = time.perf_counter() - t0
+        echo(f"{suite}: planned {len(scenarios)} scenarios in {took:.0f} s; median {med:.1f} ms, p90 {p90:.1f} ms")
     FIGURES_FILE.write_text(json.dumps(figures, indent=1, sort_keys=True) + "\n")
     echo(f"wrote {oracle.PLANS_FILE} and {FIGURES_FILE}")
     return figures
@@ -48,7 +48,3 @@ def recorded_figures(suite: str) -> dict[str, Any] | None:
     if not FIGURES_FILE.exists():
         return None
     return json.loads(FIGURES_FILE.read_text()).get(f"v{SUITE_VERSION}/{suite}")
-
-
-def default_store() -> Path:
-    return oracle.PLANS_FILE

@@ -10,6 +10,8 @@ from typing import Any
 
 import numpy as np
 
+from presliding_env.benchmark import MAX_MOTION_BEFORE_START_MM, MAX_OVERRUN_MM
+
 
 def _row_label(s: dict[str, Any]) -> str:
     name = f"{s['controller']}‡" if s.get("privileged") else str(s["controller"])
@@ -65,12 +67,14 @@ def format_table(summary: list[dict[str, Any]], title: str = "", table_side: boo
 
 
 def _rules_note(row: dict[str, Any]) -> str:
-    """One line for a controller that broke the benchmark rules on some moves."""
-    return (
-        f"rules: {_row_label(row)} broke them on {row['rule_breaks']} of {row['moves']} moves "
-        f"(moved up to {1e3 * row['max_motion_before_start_mm']:.1f} µm toward the target before the "
-        f"reference started; passed the target by up to {1e3 * row.get('max_overrun_mm', 0.0):.1f} µm while it moved)"
-    )
+    """One line for a controller that broke the benchmark rules on some moves (naming the figures that did)."""
+    broke = []
+    if row.get("max_motion_before_start_mm", 0.0) > MAX_MOTION_BEFORE_START_MM:
+        broke.append(f"moved up to {1e3 * row['max_motion_before_start_mm']:.1f} µm toward the target before the "
+                     "reference started")  # fmt: skip
+    if row.get("max_overrun_mm", 0.0) > MAX_OVERRUN_MM:
+        broke.append(f"passed the target by up to {1e3 * row['max_overrun_mm']:.1f} µm while the reference moved")
+    return f"rules: {_row_label(row)} broke them on {row['rule_breaks']} of {row['moves']} moves ({'; '.join(broke)})"
 
 
 def output_note(path: Path) -> str:
@@ -164,7 +168,7 @@ def plot_settling_ecdf(
     """The headline figure: per suite, the share of stops settled within t (an ECDF over all
     scored stops, log t); a curve that ends below 100 % has stops that never settled.  16:9,
     one legend, ``caption`` under the panels; ``emphasize`` (the FFFO) drawn thick, the limit
-    (records marked ``privileged``) black and dotted."""
+    (records marked ``privileged``) purple and dotted."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -175,7 +179,7 @@ def plot_settling_ecdf(
     limit_names = {r["controller"] for rs in by_suite.values() for r in rs if r.get("privileged")}
     competitors = [c for c in controllers if c not in limit_names]
     style = {c: _STYLES[i % len(_STYLES)] for i, c in enumerate(competitors)}
-    style.update({c: ("#000000", (0, (1, 1.5)), "D") for c in limit_names})  # the limit: black, dotted
+    style.update({c: ("#6A3D9A", (0, (1, 1.2)), "D") for c in limit_names})  # the limit: purple, dotted
     n = len(by_suite)
     cols = 2 if n > 1 else 1
     rows = (n + cols - 1) // cols
