@@ -220,7 +220,10 @@ def cmd_export(args: argparse.Namespace) -> int:
     from .export import export
 
     out = export(args.model, args.out, args.format)
-    print(f"wrote {out}: load with presliding_env.drive_policy.DrivePolicy.load({str(out)!r}) (numpy + numba only)")
+    if args.format == "npz":
+        print(f"wrote {out}: load with presliding_env.drive_policy.DrivePolicy.load({str(out)!r}) (numpy + numba only)")
+    else:
+        print(f"wrote {out}: input 'observation' (n, obs_dim) float32, output 'action' (n, 1), metadata presliding_env")
     return 0
 
 
@@ -331,8 +334,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="a trained policy as a torch-free drive plug-in (.npz for presliding_env.drive_policy.DrivePolicy)",
     )
     x.add_argument("--model", type=Path, required=True, help="run, checkpoint or zoo folder")
-    x.add_argument("--out", type=Path, required=True, help="the .npz file to write")
-    x.add_argument("--format", choices=("npz",), default="npz", help="npz (numpy weights, numba forward pass)")
+    x.add_argument("--out", type=Path, required=True, help="the file to write (.npz or .onnx, as --format)")
+    x.add_argument(
+        "--format", choices=("npz", "onnx"), default="npz",
+        help="npz: numpy weights for presliding_env.drive_policy (default); onnx: normalization + network",
+    )  # fmt: skip
     x.set_defaults(func=cmd_export)
 
     k = sub.add_parser("curves", help="learning curves (settling time and return vs steps) of training runs")

@@ -1,9 +1,14 @@
 """``python -m agents export``: a trained policy as a torch-free drive plug-in file.
 
-Writes an ``.npz`` (no pickle) that :class:`presliding_env.drive_policy.DrivePolicy` loads
-with numpy and numba only: the network as a :mod:`presliding_env.policy_program` program
-(compiled by :class:`agents.exact_policy.ExactPolicy`), the frozen observation normalization
-and, as JSON, the base controller, axis, sensor and observation options of the policy's env.
+* ``npz`` (no pickle): what :class:`presliding_env.drive_policy.DrivePolicy` loads with numpy
+  and numba only: the network as a :mod:`presliding_env.policy_program` program (compiled by
+  :class:`agents.exact_policy.ExactPolicy`), the frozen observation normalization and, as
+  JSON, the base controller, axis, sensor and observation options of the policy's env.
+* ``onnx`` (the ``onnx`` extra): the normalization and the network as one ONNX graph in
+  float64, input ``observation`` (float32, ``(n, obs_dim)``: the env's observation vector),
+  output ``action`` (float32, ``(n, 1)``, in [−1, 1]; times ``torque_scale`` it is the residual
+  torque added to the base controller's).  The same JSON is in the model's metadata
+  (``presliding_env``); observation and base controller are the caller's.
 """
 
 from __future__ import annotations
@@ -16,8 +21,9 @@ import numpy as np
 
 from presliding_env.drive_policy import FORMAT
 from presliding_env.envs.axis_env import PreslidingAxisEnv
+from presliding_env.policy_program import OP_CLAMP, OP_CLIP, OP_LINEAR, OP_NORM, OP_RELU, OP_TANH, OP_UNSCALE
 
-FORMATS = ("npz",)
+FORMATS = ("npz", "onnx")
 
 
 class ExportError(ValueError):
@@ -72,10 +78,81 @@ def export(model_dir: str | Path, out: str | Path, fmt: str = "npz") -> Path:
 
     if fmt not in FORMATS:
         raise ExportError(f"--format {fmt!r} is not supported; choose one of {', '.join(FORMATS)}")
-    agent = load_agent(model_dir)
     out = Path(out)
-    if out.suffix != ".npz":
-        raise ExportError(f"--out {out}: the file name must end in .npz")
+    if out.suffix != f".{fmt}":
+        raise ExportError(f"--out {out}: the file name must end in .{fmt} for --format {fmt}")
+    agent = load_agent(model_dir)
+    arrays = export_arrays(agent)
     out.parent.mkdir(parents=True, exist_ok=True)
-    np.savez(out, **export_arrays(agent))
+    if fmt == "npz":
+        np.savez(out, **arrays)
+    else:
+        out.write_bytes(onnx_model(arrays).SerializeToString())
     return out
+
+
+def onnx_model(arrays: dict[str, np.ndarray]) -> Any:
+    """The ONNX graph of an export: float32 observation → float64 normalization (rounded to
+    float32 as the env's wrappers do) → the program → float32 action."""
+    try:
+        import onnx
+        from onnx import TensorProto, helper, numpy_helper
+    except ImportError:
+        raise ExportError("--format onnx needs the onnx package: pip install 'presliding-env[onnx]'") from None
+    meta = json.loads(str(arrays["meta"]))
+    w = arrays["weights"]
+    nodes: list[Any] = []
+    inits: list[Any] = []
+    count = [0]
+
+    def const(value: np.ndarray) -> str:
+        name = f"c{len(inits)}"
+        inits.append(numpy_helper.from_array(np.asarray(value, dtype=np.float64), name))
+        return name
+
+    def node(op: str, *inputs: str, **attrs: Any) -> str:
+        count[0] += 1
+        out = f"t{count[0]}"
+        nodes.append(helper.make_node(op, list(inputs), [out], **attrs))
+        return out
+
+    x = node("Cast", "observation", to=TensorProto.DOUBLE)
+    x = node("Div", node("Sub", x, const(arrays["obs_mean"])), const(arrays["obs_std"]))
+    clip = float(meta["obs_clip"])
+    x = node("Max", node("Min", x, const(np.array(clip))), const(np.array(-clip)))
+    x = node("Cast", node("Cast", x, to=TensorProto.FLOAT), to=TensorProto.DOUBLE)
+    for op, n_in, n_out, off in arrays["ops"]:
+        if op == OP_LINEAR:
+            mat = w[off : off + n_in * n_out].reshape(n_in, n_out)
+            x = node("Add", node("MatMul", x, const(mat)), const(w[off + n_in * n_out : off + n_in * n_out + n_out]))
+        elif op == OP_TANH:
+            x = node("Tanh", x)
+        elif op == OP_RELU:
+            x = node("Relu", x)
+        elif op in (OP_CLAMP, OP_CLIP):
+            x = node("Max", node("Min", x, const(w[off + n_in : off + 2 * n_in])), const(w[off : off + n_in]))
+        elif op == OP_NORM:
+            z = node("Div", node("Sub", x, const(w[off : off + n_in])), const(w[off + n_in : off + 2 * n_in]))
+            x = node(
+                "Add",
+                node("Mul", z, const(w[off + 2 * n_in : off + 3 * n_in])),
+                const(w[off + 3 * n_in : off + 4 * n_in]),
+            )
+        elif op == OP_UNSCALE:
+            lo, hi = w[off : off + n_in], w[off + n_in : off + 2 * n_in]
+            half = node("Mul", node("Add", x, const(np.array(1.0))), const(np.array(0.5)))
+            x = node("Add", const(lo), node("Mul", half, const(hi - lo)))
+        else:
+            raise ExportError(f"program op {op} has no ONNX form")
+    nodes.append(helper.make_node("Cast", [x], ["action"], to=TensorProto.FLOAT))
+    n_obs = int(arrays["obs_mean"].size)
+    graph = helper.make_graph(
+        nodes, "presliding_env_policy",
+        [helper.make_tensor_value_info("observation", TensorProto.FLOAT, ["n", n_obs])],
+        [helper.make_tensor_value_info("action", TensorProto.FLOAT, ["n", int(meta["n_actions"])])],
+        inits,
+    )  # fmt: skip
+    model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", 17)], producer_name="presliding-env")
+    helper.set_model_props(model, {"presliding_env": json.dumps(meta)})
+    onnx.checker.check_model(model)
+    return model

@@ -100,3 +100,17 @@ def test_the_export_cli(tmp_path):
                        capture_output=True, text=True, timeout=300)  # fmt: skip
     assert r.returncode == 0, r.stderr[-1000:]
     assert out.exists() and f"wrote {out}" in r.stdout and "DrivePolicy.load" in r.stdout
+
+
+def test_the_onnx_export_gives_the_plug_ins_actions(exported, tmp_path):
+    """The ONNX graph (normalization + network) on the plug-in's own observations gives its
+    actions within 1e-6 (onnxruntime; float64 inside, float32 out)."""
+    ort = pytest.importorskip("onnxruntime")
+    out = export(ZOO, tmp_path / "ppo.onnx", fmt="onnx")
+    scenario = next(s for s in make_suite("duty", 0, "reduced") if "delay" not in s.name)
+    _, observations, actions = _drive_loop(DrivePolicy.load(exported), scenario)
+    session = ort.InferenceSession(str(out), providers=["CPUExecutionProvider"])
+    got = session.run(["action"], {"observation": observations.astype(np.float32)})[0][:, 0]
+    assert np.max(np.abs(np.clip(got, -1, 1) - actions)) <= 1e-6
+    meta = session.get_modelmeta().custom_metadata_map["presliding_env"]
+    assert '"torque_scale": 0.2' in meta
