@@ -77,3 +77,29 @@ def test_the_identify_cli_fits_a_log_and_writes_the_fffo_model(tmp_path):
     bad.write_text("t,u,x\n0,0,0\n")
     r = subprocess.run([sys.executable, "-m", "baselines", "identify", str(bad)], capture_output=True, text=True)
     assert r.returncode == 2 and "missing columns" in r.stderr and "Traceback" not in r.stderr
+
+
+@pytest.mark.parametrize("f_scale,m_scale,backlash_mm", [(1.3, 0.8, 0.04), (0.7, 1.2, 0.04), (0.7, 0.8, 0.005),
+                                                         (1.3, 1.2, 0.005)])  # fmt: skip
+def test_the_fffo_on_the_identified_model_settles_like_the_one_on_the_true_model(f_scale, m_scale, backlash_mm):
+    """On a plant drawn away from the default: identify the rigid part from the tracking
+    experiment, build the FFFO on it, and compare its median settling time on the reduced
+    settle suite (on that plant) with the FFFO built on the plant's true nominal model."""
+    from dataclasses import replace
+
+    from presliding_env.benchmark import evaluate, make_suite, summarize
+    from presliding_env.control import PPIFFFO
+    from presliding_env.friction import make_friction
+    from presliding_env.params import AxisParams, SensorParams
+
+    fr = make_friction("2sep").scaled(force_scale=f_scale, stiffness_scale=f_scale)
+    ax = AxisParams(motor_inertia=1.5e-5 * m_scale, table_inertia=1.6e-5 * m_scale, backlash_mm=backlash_mm)
+    se = SensorParams(noise_std_mm=1e-4)
+    fit = identify_rigid(tracking_experiment(ax, fr, se, seed=1))
+    identified = PPIFFFO(**fit.fffo_nominal())
+    true = PPIFFFO(nominal_inertia=ax.total_inertia, nominal_viscous=ax.total_viscous, nominal=fr)
+    plant = [replace(s, axis=replace(ax, friction_map=s.axis.friction_map), friction=fr, sensors=se)
+             for s in make_suite("settle", 0, "reduced")]  # fmt: skip
+    t_id = summarize(evaluate(identified, plant, name="identified"))[0]["median_settling_time_s"]
+    t_true = summarize(evaluate(true, plant, name="true"))[0]["median_settling_time_s"]
+    assert abs(t_id / t_true - 1.0) <= 0.10, (t_id, t_true)
