@@ -89,6 +89,29 @@ def test_a_drawn_computation_delay_reaches_the_plant_and_replays():
     assert replay.unwrapped.episode.params[L.DELAY] == 1
 
 
+def test_reward_while_holding_rewards_only_the_settling_window():
+    """reward_while="holding": the error term is 0 on every step whose next reference sample
+    moves and the same as "always" on the others; the trajectory itself does not change."""
+    out = {}
+    for rw in ("always", "holding"):
+        env = gym.make("PreslidingAxis-v0", reward_while=rw)
+        env.reset(seed=0, options={"distance_mm": 1.0, "approach_mm": 0.5})
+        v_ref = env.unwrapped.episode.v_ref
+        terms, obs = [], []
+        for k in range(300):
+            o, _, _, _, info = env.step(np.full(1, 0.1, np.float32))
+            terms.append((v_ref[k + 1] != 0.0, info["reward_error"]))
+            obs.append(o)
+        out[rw] = (terms, np.array(obs))
+    np.testing.assert_array_equal(out["always"][1], out["holding"][1])
+    moving = [(a[1], h[1]) for a, h in zip(out["always"][0], out["holding"][0], strict=True) if a[0]]
+    still = [(a[1], h[1]) for a, h in zip(out["always"][0], out["holding"][0], strict=True) if not a[0]]
+    assert moving and all(h == 0.0 for _, h in moving) and any(a != 0.0 for a, _ in moving)
+    assert still and all(a == h for a, h in still)
+    with pytest.raises(ValueError, match="reward_while"):
+        gym.make("PreslidingAxis-v0", reward_while="never")
+
+
 def test_params_replay():
     env = gym.make("PreslidingAxis-v0", randomize="wide")
     _, info = env.reset(seed=3)

@@ -32,6 +32,9 @@ from .observation import (
 RESET_OPTIONS = ("distance_mm", "start_mm", "approach_mm", "params", "scenario")
 
 
+REWARD_WHILE = ("always", "holding")  # when the error term of the reward counts
+
+
 class PreslidingAxisEnv(gym.Env):
     """Settle the ball-screw axis into ±0.01 mm with a residual torque.
 
@@ -58,7 +61,7 @@ class PreslidingAxisEnv(gym.Env):
         p = max(0, encoder position beyond the reference in the direction of the last reference
         motion) — an optional overshoot penalty (default 0) — and
         ``r_e = 1`` if |e| ≤ 0.01 mm else ``max(−1, −0.5·log10(|e|/0.01 mm))`` on the measured
-        error e.  The terms are ``info["reward_error"]``, ``["reward_action"]``, ``["reward_rate"]``,
+        error e (with ``reward_while="holding"`` 0 while the reference moves).  The terms are ``info["reward_error"]``, ``["reward_action"]``, ``["reward_rate"]``,
         ``["reward_overshoot"]``; they add up to the reward.  The info has the same flat keys at
         reset and at every step (:data:`presliding_env.envs.episode.INFO_KEYS`): scalars, plus the
         episode's constant ``distance_mm`` and ``plant_params`` vector.  An end-stop termination costs the worst
@@ -86,7 +89,8 @@ class PreslidingAxisEnv(gym.Env):
         log-scaled, so a policy resolves microns near the target), ``preview_steps`` (0–200: append
         where the reference will be at 5 points over the next H periods, log-scaled; 0 = off),
         ``w_action``, ``w_rate``,
-        ``w_overshoot`` (≥ 0), ``noise_std_mm``, ``quantize``, ``hold_s``
+        ``w_overshoot`` (≥ 0), ``reward_while`` ("always"; "holding": r_e is 0 while the reference
+        moves, so only the settling window is rewarded, as the benchmark scores it), ``noise_std_mm``, ``quantize``, ``hold_s``
         (settle window after the move), ``max_distance_mm``, ``render_mode``.
 
         ## Version History
@@ -109,6 +113,7 @@ class PreslidingAxisEnv(gym.Env):
         w_action: float = 0.05,
         w_rate: float = 0.05,
         w_overshoot: float = 0.0,
+        reward_while: str = "always",
         noise_std_mm: float = 0.0,
         quantize: bool = True,
         hold_s: float = 0.3,
@@ -132,6 +137,7 @@ class PreslidingAxisEnv(gym.Env):
         self.w_action = check_range("PreslidingAxisEnv", "w_action", w_action, 0.0, 100.0)
         self.w_rate = check_range("PreslidingAxisEnv", "w_rate", w_rate, 0.0, 100.0)
         self.w_overshoot = check_range("PreslidingAxisEnv", "w_overshoot", w_overshoot, 0.0, 100.0)
+        self.reward_while = check_choice("PreslidingAxisEnv", "reward_while", reward_while, REWARD_WHILE)
         self.sensors = SensorParams(noise_std_mm=noise_std_mm, quantize=quantize)
         self.hold_s = check_range("PreslidingAxisEnv", "hold_s", hold_s, 0.01, 100.0, unit="s")
         self.max_distance_mm = check_range("PreslidingAxisEnv", "max_distance_mm", max_distance_mm, 0.01, 350.0)
@@ -210,7 +216,7 @@ class PreslidingAxisEnv(gym.Env):
         scale = float(p[L.U_MAX]) if self.controller.name == "none" else self.max_residual_nm
         scalars = new_episode_array(
             scale, self.w_action, self.w_rate, self.privileged, self.w_overshoot, self.symlog_at,
-            self.preview_at, self.preview_steps,
+            self.preview_at, self.preview_steps, self.reward_while == "holding",
         )  # fmt: skip
         self.episode = Episode.new(p, ref, self.np_random, self.n_obs, scalars, params_info, self.preview_steps)
         self._distance = float(self.episode.move.distance_mm)

@@ -22,6 +22,7 @@ EPISODE = Layout("episode")
     EP_SYMLOG_AT,
     EP_PREVIEW_AT,
     EP_PREVIEW_STEPS,
+    EP_REWARD_HOLDING,
 ) = (  # fmt: skip
     EPISODE.block(
         "settings",
@@ -35,6 +36,7 @@ EPISODE = Layout("episode")
         "EP_SYMLOG_AT",  # index of the first log-scaled observation (0: none)
         "EP_PREVIEW_AT",  # index of the first reference-preview observation (0: none)
         "EP_PREVIEW_STEPS",  # the preview's horizon H [control periods]
+        "EP_REWARD_HOLDING",  # 1.0: the error reward counts only while the reference holds
     )
 )
 (EP_K, EP_END_STEP, EP_PREV_ACTION, EP_IN_BAND_STEPS, EP_DIRECTION) = EPISODE.block(

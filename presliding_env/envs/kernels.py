@@ -37,6 +37,7 @@ from .episode_layout import (
     EP_R_ERROR,
     EP_R_OVERSHOOT,
     EP_R_RATE,
+    EP_REWARD_HOLDING,
     EP_SYMLOG_AT,
     EP_TORQUE_SCALE,
     EP_TRACK_STOPS,
@@ -162,6 +163,8 @@ def env_step(s, p, x_ref, v_ref, noise, ep, action: float, obs_out, rec, rec_k: 
     past_target = -ep[EP_DIRECTION] * error  # > 0: the encoder is beyond the reference
     r_os = -ep[EP_W_OVERSHOOT] * min(1.0, max(0.0, past_target) / BAND_MM)
     r_err = reward_error_term(abs(error))
+    if ep[EP_REWARD_HOLDING] != 0.0 and v_ref[k_next] != 0.0:
+        r_err = 0.0  # reward_while="holding": the settling window is what is scored
     r_act = -ep[EP_W_ACTION] * action * action
     r_rate = -ep[EP_W_RATE] * (action - prev) ** 2
     reward = r_err + r_act + r_rate + r_os
@@ -232,13 +235,16 @@ def new_episode_array(
     symlog_at: int = 0,
     preview_at: int = 0,
     preview_steps: int = 0,
+    reward_holding: bool = False,
 ) -> np.ndarray:
     """A fresh ``ep`` array; ``symlog_at`` / ``preview_at``: index of the log-scaled / preview
-    observations (0: none); ``preview_steps``: the preview's horizon [control periods]."""
+    observations (0: none); ``preview_steps``: the preview's horizon [control periods];
+    ``reward_holding``: the error reward only while the reference holds."""
     ep = np.zeros(N_EP)
     ep[EP_SYMLOG_AT] = symlog_at
     ep[EP_PREVIEW_AT], ep[EP_PREVIEW_STEPS] = preview_at, preview_steps
     ep[EP_TORQUE_SCALE], ep[EP_W_ACTION], ep[EP_W_RATE] = torque_scale, w_action, w_rate
     ep[EP_W_OVERSHOOT] = w_overshoot
     ep[EP_PRIVILEGED] = 1.0 if privileged else 0.0
+    ep[EP_REWARD_HOLDING] = 1.0 if reward_holding else 0.0
     return ep
