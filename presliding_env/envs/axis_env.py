@@ -61,7 +61,8 @@ class PreslidingAxisEnv(gym.Env):
         p = max(0, encoder position beyond the reference in the direction of the last reference
         motion) — an optional overshoot penalty (default 0) — and
         ``r_e = 1`` if |e| ≤ 0.01 mm else ``max(−1, −0.5·log10(|e|/0.01 mm))`` on the measured
-        error e (with ``reward_while="holding"`` 0 while the reference moves).  The terms are ``info["reward_error"]``, ``["reward_action"]``, ``["reward_rate"]``,
+        error e (with ``reward_while="holding"`` 0 while the reference moves).  The terms are
+        ``info["reward_error"]``, ``["reward_action"]``, ``["reward_rate"]``,
         ``["reward_overshoot"]``; they add up to the reward.  The info has the same flat keys at
         reset and at every step (:data:`presliding_env.envs.episode.INFO_KEYS`): scalars, plus the
         episode's constant ``distance_mm`` and ``plant_params`` vector.  An end-stop termination costs the worst
@@ -90,7 +91,8 @@ class PreslidingAxisEnv(gym.Env):
         where the reference will be at 5 points over the next H periods, log-scaled; 0 = off),
         ``w_action``, ``w_rate``,
         ``w_overshoot`` (≥ 0), ``reward_while`` ("always"; "holding": r_e is 0 while the reference
-        moves, so only the settling window is rewarded, as the benchmark scores it), ``noise_std_mm``, ``quantize``, ``hold_s``
+        moves, so only the settling window is rewarded, as the benchmark scores it), ``noise_std_mm``,
+        ``quantize``, ``hold_s``
         (settle window after the move), ``max_distance_mm``, ``render_mode``.
 
         ## Version History
