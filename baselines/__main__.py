@@ -222,14 +222,23 @@ def build_parser() -> argparse.ArgumentParser:
     c.set_defaults(func=cmd_calibration)
     idf = sub.add_parser(
         "identify",
-        help="inertia, viscous damping and Coulomb level from a drive log (CSV/npz: t_s, torque_nm, position_mm)",
+        help="inertia, viscous damping, Coulomb level (and with --staircase backlash and presliding stiffness) "
+        "from drive logs (CSV/npz: t_s, torque_nm, position_mm)",
     )
     idf.add_argument("log", type=Path, help="the log to fit, or to write with --simulate")
     idf.add_argument(
-        "--simulate", action="store_true", help="first write LOG from the tracking experiment run on the simulator"
+        "--simulate",
+        action="store_true",
+        help="first write LOG (and --staircase) from the experiments run on the simulator",
     )
     idf.add_argument("--min-speed", type=float, default=20.0, help="fit samples faster than this [mm/s] (default 20)")
-    idf.add_argument("--out", type=Path, help="write the fit and the FFFO's nominal model as JSON")
+    idf.add_argument(
+        "--staircase", type=Path,
+        help="a torque-staircase log at rest (identify.staircase_torque): also fit backlash and presliding stiffness",
+    )  # fmt: skip
+    idf.add_argument("--model", choices=("2sep", "lugre", "gms", "dahl", "elastoplastic"), default="2sep",
+                     help="friction model of the contact fit (default 2sep)")  # fmt: skip
+    idf.add_argument("--out", type=Path, help="write the fits, the FFFO's nominal model and the plant as JSON")
     idf.set_defaults(func=cmd_identify)
     lim = sub.add_parser(
         "limit",
@@ -249,21 +258,38 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def cmd_identify(args: argparse.Namespace) -> int:
-    from presliding_env.identify import identify_rigid, load_log, tracking_experiment, write_log
+    from presliding_env import identify as idf
 
     if args.simulate:
-        print(f"wrote {write_log(tracking_experiment(), args.log)} (the tracking experiment on the default axis)")
-    fit = identify_rigid(load_log(args.log), min_speed_mm_s=args.min_speed)
+        written = idf.write_log(idf.tracking_experiment(), args.log)
+        print(f"wrote {written} (the tracking experiment on the default axis)")
+    fit = idf.identify_rigid(idf.load_log(args.log), min_speed_mm_s=args.min_speed)
     print(f"{fit.samples} sliding samples, residual {1e3 * fit.residual_rms_nm:.1f} mNm RMS")
     print(f"inertia  {fit.inertia:.4e} ± {fit.inertia_se:.1e} Nm·s²/mm")
     print(f"viscous  {fit.viscous:.4e} ± {fit.viscous_se:.1e} Nm·s/mm")
     print(f"coulomb  {fit.coulomb_nm:.4f} ± {fit.coulomb_se:.4f} Nm")
+    out: dict = {"rigid_fit": fit.to_dict()}
+    if args.staircase is not None:
+        if args.simulate:
+            log = idf.backlash_experiment(coulomb_nm=fit.coulomb_nm)
+            print(f"wrote {idf.write_log(log, args.staircase)} (the torque staircase on the default axis)")
+        contact = idf.identify_contact(idf.load_log(args.staircase), fit, args.model)
+        print(f"backlash {1e3 * contact.backlash_mm:.2f} ± {1e3 * contact.backlash_se:.2f} µm")
+        print(f"k ({args.model}) {contact.k_nm_mm:.2f} ± {contact.k_se:.2f} Nm/mm, "
+              f"residual {1e3 * contact.residual_rms_mm:.2f} µm RMS")  # fmt: skip
+        axis, friction = idf.identified_plant(fit, contact, args.model)
+        out.update(contact_fit=contact.to_dict(), axis=axis.to_dict(), friction=friction.to_dict())
     if args.out:
         nominal = fit.fffo_nominal()
         nominal["nominal"] = nominal["nominal"].to_dict()
+        out["fffo"] = nominal
         print(output_note(args.out))
-        args.out.write_text(json.dumps({"rigid_fit": fit.to_dict(), "fffo": nominal}, indent=1))
+        args.out.write_text(json.dumps(out, indent=1))
         print(f"  load with presliding_env.PPIFFFO(**json.load(open({str(args.out)!r}))['fffo'])")
+        if "axis" in out:
+            print(
+                "  and the plant with gymnasium.make('PreslidingAxis-v0', axis=fit['axis'], friction=fit['friction'])"
+            )
     return 0
 
 

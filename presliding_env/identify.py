@@ -198,3 +198,146 @@ def write_log(log: AxisLog, path: str | Path) -> Path:
         w.writerow(LOG_COLUMNS)
         w.writerows(zip(*(getattr(log, c) for c in LOG_COLUMNS), strict=True))
     return path
+
+
+# ---------------------------------------------------------------------------------------
+# Backlash and presliding stiffness: a torque staircase at rest, fitted by simulation
+
+STAIRCASE_LEVELS = (0.3, 0.6)  # torque levels of the staircase, in units of the Coulomb level
+CONTACT_STARTS = ((0.01, 10.0), (0.03, 10.0), (0.01, 40.0), (0.03, 40.0))  # (backlash mm, k Nm/mm) starts
+
+
+def staircase_torque(coulomb_nm: float, levels: tuple[float, ...] = STAIRCASE_LEVELS, hold_s: float = 0.04,
+                     cycles: int = 3, dt: float = 5e-4) -> np.ndarray:  # fmt: skip
+    """Open-loop torque steps at rest, below breakaway: 0, +l·Fc for each level, 0, −l·Fc …, 0,
+    ``cycles`` times, each held ``hold_s``.  The motor crosses the backlash at every sign change
+    and presses the nut, whose table then moves in presliding only."""
+    fc = check_range("staircase_torque", "coulomb_nm", coulomb_nm, 0.0, 1.9, low_open=True, unit="Nm")
+    if not levels or not all(0.0 < lv < 1.0 for lv in levels):
+        raise ValueError(f"staircase_torque: levels={levels!r} must be fractions of the Coulomb level in (0, 1)")
+    n = max(1, int(round(hold_s / dt)))
+    steps = [np.zeros(n)]
+    for _ in range(int(cycles)):
+        for sign in (1.0, -1.0):
+            steps += [np.full(n, sign * lv * fc) for lv in levels] + [np.zeros(n)]
+    return np.concatenate(steps)
+
+
+def _run_torque(torque_nm: np.ndarray, axis: AxisParams, friction: Any, sensors: SensorParams, seed: int,
+                start_mm: float) -> Any:  # fmt: skip
+    from .simulate import simulate
+
+    ref = ProfileBuilder(start_mm, axis.control_period_s).hold((torque_nm.size - 1) * axis.control_period_s).build()
+    u = np.zeros(ref.n_steps)
+    u[: min(ref.n_steps, torque_nm.size)] = torque_nm[: ref.n_steps]
+    return simulate(ref, "none", axis, friction, sensors, residual_nm=u, seed=seed)
+
+
+def backlash_experiment(
+    axis: AxisParams | None = None,
+    friction: Any = "2sep",
+    sensors: SensorParams | None = None,
+    seed: int = 0,
+    coulomb_nm: float = 0.05,
+    start_mm: float = 200.0,
+) -> AxisLog:
+    """The torque staircase (:func:`staircase_torque` at ``coulomb_nm``, e.g. the rigid fit's
+    level) run on the simulator at rest; returns the log a drive would record."""
+    axis = axis or AxisParams()
+    torque = staircase_torque(coulomb_nm, dt=axis.control_period_s)
+    tr = _run_torque(torque, axis, friction, sensors or SensorParams(), seed, start_mm)
+    return AxisLog(tr.t, tr.torque_nm, tr.x_meas_mm)
+
+
+@dataclass(frozen=True)
+class ContactFit:
+    """Backlash and the initial presliding stiffness found from a staircase log, with standard errors."""
+
+    backlash_mm: float
+    k_nm_mm: float
+    backlash_se: float
+    k_se: float
+    residual_rms_mm: float
+
+    def to_dict(self) -> dict[str, float]:
+        return {k: float(v) for k, v in asdict(self).items()}
+
+
+def identify_contact(
+    log: AxisLog, rigid: RigidFit, model: str = "2sep", bearing_friction_nm: float = 0.005
+) -> ContactFit:
+    """Fit backlash and the initial presliding stiffness k (``FrictionParams.presliding_stiffness``
+    of ``model``: 2SEP k, LuGre / elasto-plastic σ0, Dahl σ, GMS Σ α_i·Fc/b_i) to a staircase log
+    by simulation (scipy ``least_squares`` with bounds): the model is the default two-mass axis
+    with the rigid fit's inertia and viscous damping (split between motor and table as on the
+    default axis), the table's Coulomb level = the fit's minus ``bearing_friction_nm``, the
+    model's other parameters at their defaults (force levels scaled to that Coulomb level); the
+    simulated encoder (unquantized) is compared with the logged one, from
+    the starts ``CONTACT_STARTS``, the best kept.  The standard errors come from the Jacobian
+    with independent residuals assumed: a lower bound (quantization errors are correlated)."""
+    from scipy.optimize import least_squares
+
+    start = float(log.position_mm[0])
+    identified_plant(rigid, ContactFit(0.02, 1.0, 0.0, 0.0, 0.0), model, bearing_friction_nm)  # checks the inputs
+    x_meas = log.position_mm - start
+    quiet = SensorParams(quantize=False)
+
+    def simulated(theta: np.ndarray) -> np.ndarray:
+        axis, friction = identified_plant(rigid, ContactFit(float(theta[0]), float(theta[1]), 0.0, 0.0, 0.0), model,
+                                          bearing_friction_nm)  # fmt: skip
+        tr = _run_torque(log.torque_nm, axis, friction, quiet, 0, 200.0)
+        return tr.x_meas_mm[: x_meas.size] - 200.0
+
+    def residual(theta: np.ndarray) -> np.ndarray:
+        return (simulated(theta) - x_meas) * 1e3  # µm
+
+    fit = None
+    for x0 in CONTACT_STARTS:  # a few starts: the staircase's cost has local minima
+        trial = least_squares(residual, x0=x0, bounds=([0.0, 0.5], [0.2, 2000.0]), x_scale=[0.01, 10.0],
+                              diff_step=[1e-3, 1e-3])  # fmt: skip
+        if fit is None or trial.cost < fit.cost:
+            fit = trial
+    dof = max(1, x_meas.size - 2)
+    sigma2 = float(fit.fun @ fit.fun) / dof
+    try:
+        cov = sigma2 * np.linalg.inv(fit.jac.T @ fit.jac)
+        se = np.sqrt(np.abs(np.diag(cov)))
+    except np.linalg.LinAlgError:
+        se = np.array([np.inf, np.inf])
+    return ContactFit(
+        backlash_mm=float(fit.x[0]), k_nm_mm=float(fit.x[1]), backlash_se=float(se[0]), k_se=float(se[1]),
+        residual_rms_mm=math.sqrt(sigma2) * 1e-3,
+    )  # fmt: skip
+
+
+def identified_plant(
+    rigid: RigidFit, contact: ContactFit, model: str = "2sep", bearing_friction_nm: float = 0.005
+) -> tuple[AxisParams, Any]:
+    """The simulator's plant from the fits: the default two-mass axis with the identified
+    inertia and viscous damping (split between motor and table as on the default axis), backlash
+    and bearing friction; the friction ``model`` at the identified Coulomb level (less the
+    bearings') with its initial presliding stiffness at the identified k, other parameters at
+    their defaults.  ``simulate(ref, ctrl, *identified_plant(...))`` re-simulates the axis."""
+    from .friction import make_friction
+
+    base = AxisParams()
+    share = base.motor_inertia / base.total_inertia
+    vshare = base.motor_viscous / base.total_viscous
+    fc_table = rigid.coulomb_nm - bearing_friction_nm
+    if fc_table <= 0.0:
+        raise ValueError(
+            f"identified_plant: the rigid fit's Coulomb level {rigid.coulomb_nm:g} Nm leaves no table friction"
+        )
+    nominal = make_friction(model)
+    if nominal.presliding_stiffness <= 0.0 or nominal.coulomb_nm <= 0.0:
+        raise ValueError(f"identified_plant: model={model!r} has no presliding regime; choose 2sep, lugre, gms, dahl "
+                         "or elastoplastic")  # fmt: skip
+    friction = nominal.scaled(force_scale=fc_table / nominal.coulomb_nm)
+    friction = friction.scaled(stiffness_scale=contact.k_nm_mm / friction.presliding_stiffness)
+    viscous = max(rigid.viscous, 0.0)
+    axis = AxisParams(
+        motor_inertia=rigid.inertia * share, table_inertia=rigid.inertia * (1 - share),
+        motor_viscous=viscous * vshare, table_viscous=viscous * (1 - vshare),
+        backlash_mm=contact.backlash_mm, bearing_friction_nm=bearing_friction_nm,
+    )  # fmt: skip
+    return axis, friction

@@ -103,3 +103,42 @@ def test_the_fffo_on_the_identified_model_settles_like_the_one_on_the_true_model
     t_id = summarize(evaluate(identified, plant, name="identified"))[0]["median_settling_time_s"]
     t_true = summarize(evaluate(true, plant, name="true"))[0]["median_settling_time_s"]
     assert abs(t_id / t_true - 1.0) <= 0.10, (t_id, t_true)
+
+
+@pytest.mark.parametrize(
+    "model,f_scale,m_scale,backlash_mm",
+    [("2sep", 1.08, 1.16, 0.0321), ("lugre", 0.7, 1.13, 0.0329), ("dahl", 0.85, 0.98, 0.0227)],
+)
+def test_backlash_and_presliding_stiffness_from_the_staircase_and_a_held_out_move(model, f_scale, m_scale, backlash_mm):
+    """The whole pipeline on a drawn plant (quantized encoder with 0.1 µm noise): rigid fit from
+    the tracking experiment, backlash and k from the torque staircase, then a held-out P-PI-FFFO
+    sequence (a reversal and moves of 0.02–4 mm) re-simulated on the identified plant stays
+    within 6 µm of the true plant's encoder."""
+    from presliding_env.friction import make_friction
+    from presliding_env.identify import backlash_experiment, identified_plant, identify_contact
+    from presliding_env.params import AxisParams, SensorParams
+    from presliding_env.references import ProfileBuilder
+    from presliding_env.simulate import simulate
+
+    fr = make_friction(model).scaled(force_scale=f_scale, stiffness_scale=f_scale)
+    ax = AxisParams(motor_inertia=1.5e-5 * m_scale, table_inertia=1.6e-5 * m_scale, backlash_mm=backlash_mm)
+    se = SensorParams(noise_std_mm=1e-4)
+    rigid = identify_rigid(tracking_experiment(ax, fr, se, seed=1))
+    contact = identify_contact(backlash_experiment(ax, fr, se, seed=2, coulomb_nm=rigid.coulomb_nm), rigid, model)
+    assert abs(contact.backlash_mm - backlash_mm) < 0.5e-3
+    assert abs(contact.k_nm_mm / fr.presliding_stiffness - 1.0) < 0.10
+    held_out = (ProfileBuilder(150.0).hold(0.02).move_to(151.0, 250).hold(0.1).move_to(150.7, 500).hold(0.15)
+                .move_to(155.0, 500).hold(0.2).move_to(154.98, 500).hold(0.15).build())  # fmt: skip
+    true = simulate(held_out, "p-pi-fffo", ax, fr, se, seed=3)
+    model_run = simulate(held_out, "p-pi-fffo", *identified_plant(rigid, contact, model), se, seed=3)
+    assert np.max(np.abs(true.x_meas_mm - model_run.x_meas_mm)) < 0.006
+
+
+def test_the_contact_fit_refuses_a_model_without_presliding():
+    from presliding_env.identify import ContactFit, RigidFit, identified_plant
+
+    rigid = RigidFit(3.1e-5, 3.7e-4, 0.055, 0.0, 0.0, 0.0, 0.0, 100)
+    with pytest.raises(ValueError, match="model='coulomb' has no presliding regime"):
+        identified_plant(rigid, ContactFit(0.02, 20.0, 0, 0, 0), "coulomb")
+    with pytest.raises(ValueError, match="leaves no table friction"):
+        identified_plant(RigidFit(3.1e-5, 3.7e-4, 0.004, 0, 0, 0, 0, 100), ContactFit(0.02, 20.0, 0, 0, 0))

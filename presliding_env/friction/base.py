@@ -95,6 +95,12 @@ class FrictionParams:
         """Coulomb (sliding) friction level [Nm]; 0 for models without one."""
         return 0.0
 
+    @property
+    def presliding_stiffness(self) -> float:
+        """Initial presliding stiffness ∂F/∂z right after a reversal [Nm/mm]; 0 for models
+        without presliding (Coulomb, none)."""
+        return 0.0
+
 
 @dataclass(frozen=True)
 class StribeckParams(FrictionParams):

@@ -43,6 +43,10 @@ class DahlParams(FrictionParams):
     def coulomb_nm(self) -> float:
         return self.fc_nm
 
+    @property
+    def presliding_stiffness(self) -> float:
+        return self.sigma_nm_mm
+
 
 PARAMS = DahlParams
 MODEL_ID = DahlParams.model_id

@@ -102,6 +102,10 @@ class ElastoPlasticParams(StribeckParams):
             zba_mm=float(self.zba_mm) * force_scale / stiffness_scale,
         )
 
+    @property
+    def presliding_stiffness(self) -> float:
+        return self.sigma0_nm_mm
+
 
 PARAMS = ElastoPlasticParams
 MODEL_ID = ElastoPlasticParams.model_id

@@ -112,6 +112,11 @@ class GMSParams(StribeckParams):
             breakaway_mm=tuple(b * force_scale / stiffness_scale for b in self.breakaway_mm),
         )
 
+    @property
+    def presliding_stiffness(self) -> float:
+        """Σ α_i·Fc / breakaway_i: the elements' stiffnesses in parallel at a reversal."""
+        return float(sum(a * self.fc_nm / b for a, b in zip(self.alpha, self.breakaway_mm, strict=True)))
+
 
 PARAMS = GMSParams
 MODEL_ID = GMSParams.model_id

@@ -93,6 +93,10 @@ class LuGreParams(StribeckParams):
     def scaled(self, force_scale: float = 1.0, stiffness_scale: float = 1.0) -> LuGreParams:
         return self._force_scaled(force_scale, sigma0_nm_mm=self.sigma0_nm_mm * stiffness_scale)
 
+    @property
+    def presliding_stiffness(self) -> float:
+        return self.sigma0_nm_mm
+
 
 PARAMS = LuGreParams
 MODEL_ID = LuGreParams.model_id

@@ -72,6 +72,10 @@ class TwoSEPParams(StribeckParams):
     def scaled(self, force_scale: float = 1.0, stiffness_scale: float = 1.0) -> TwoSEPParams:
         return self._force_scaled(force_scale, k_nm_mm=self.k_nm_mm * stiffness_scale)
 
+    @property
+    def presliding_stiffness(self) -> float:
+        return self.k_nm_mm
+
 
 PARAMS = TwoSEPParams
 MODEL_ID = TwoSEPParams.model_id
