@@ -236,6 +236,10 @@ def build_parser() -> argparse.ArgumentParser:
         "--staircase", type=Path,
         help="a torque-staircase log at rest (identify.staircase_torque): also fit backlash and presliding stiffness",
     )  # fmt: skip
+    idf.add_argument(
+        "--excitation", type=Path,
+        help="with --staircase: a multisine excitation log (identify.excitation_experiment): also fit the nut",
+    )  # fmt: skip
     idf.add_argument("--model", choices=("2sep", "lugre", "gms", "dahl", "elastoplastic"), default="2sep",
                      help="friction model of the contact fit (default 2sep)")  # fmt: skip
     idf.add_argument("--out", type=Path, help="write the fits, the FFFO's nominal model and the plant as JSON")
@@ -277,7 +281,16 @@ def cmd_identify(args: argparse.Namespace) -> int:
         print(f"backlash {1e3 * contact.backlash_mm:.2f} ± {1e3 * contact.backlash_se:.2f} µm")
         print(f"k ({args.model}) {contact.k_nm_mm:.2f} ± {contact.k_se:.2f} Nm/mm, "
               f"residual {1e3 * contact.residual_rms_mm:.2f} µm RMS")  # fmt: skip
-        axis, friction = idf.identified_plant(fit, contact, args.model)
+        nut = None
+        if args.excitation is not None:
+            if args.simulate:
+                written = idf.write_log(idf.excitation_experiment(), args.excitation)
+                print(f"wrote {written} (the multisine excitation on the default axis)")
+            nut = idf.identify_nut(idf.load_log(args.excitation), fit, contact, args.model)
+            print(f"screw stiffness {nut.screw_stiffness_nm_mm:.1f} ± {nut.stiffness_se:.1f} Nm/mm, "
+                  f"damping {nut.screw_damping:.2e} ± {nut.damping_se:.0e} Nm·s/mm")  # fmt: skip
+            out["nut_fit"] = nut.to_dict()
+        axis, friction = idf.identified_plant(fit, contact, args.model, nut=nut)
         out.update(contact_fit=contact.to_dict(), axis=axis.to_dict(), friction=friction.to_dict())
     if args.out:
         nominal = fit.fffo_nominal()

@@ -311,13 +311,18 @@ def identify_contact(
 
 
 def identified_plant(
-    rigid: RigidFit, contact: ContactFit, model: str = "2sep", bearing_friction_nm: float = 0.005
+    rigid: RigidFit,
+    contact: ContactFit,
+    model: str = "2sep",
+    bearing_friction_nm: float = 0.005,
+    nut: NutFit | None = None,
 ) -> tuple[AxisParams, Any]:
     """The simulator's plant from the fits: the default two-mass axis with the identified
     inertia and viscous damping (split between motor and table as on the default axis), backlash
     and bearing friction; the friction ``model`` at the identified Coulomb level (less the
     bearings') with its initial presliding stiffness at the identified k, other parameters at
-    their defaults.  ``simulate(ref, ctrl, *identified_plant(...))`` re-simulates the axis."""
+    their defaults; with ``nut``, its screw stiffness and damping.
+    ``simulate(ref, ctrl, *identified_plant(...))`` re-simulates the axis."""
     from .friction import make_friction
 
     base = AxisParams()
@@ -340,4 +345,119 @@ def identified_plant(
         motor_viscous=viscous * vshare, table_viscous=viscous * (1 - vshare),
         backlash_mm=contact.backlash_mm, bearing_friction_nm=bearing_friction_nm,
     )  # fmt: skip
+    if nut is not None:
+        from dataclasses import replace
+
+        axis = replace(axis, screw_stiffness_nm_mm=nut.screw_stiffness_nm_mm, screw_damping=nut.screw_damping)
     return axis, friction
+
+
+# ---------------------------------------------------------------------------------------
+# The nut: screw stiffness and damping from a multisine torque excitation
+
+
+def multisine(n: int, dt: float, level_nm: float, f_lo_hz: float = 10.0, f_hi_hz: float = 950.0,
+              period_s: float = 0.5, seed: int = 0) -> np.ndarray:  # fmt: skip
+    """A multisine torque [Nm]: every multiple of 1/period_s in [f_lo_hz, f_hi_hz] with a random
+    phase (Schroeder-like crest by chance), scaled to peak ``level_nm``."""
+    level = check_range("multisine", "level_nm", level_nm, 0.0, 1.9, low_open=True, unit="Nm")
+    t = np.arange(int(n)) * dt
+    freqs = np.arange(np.ceil(f_lo_hz * period_s), np.floor(f_hi_hz * period_s) + 1) / period_s
+    if freqs.size == 0:
+        raise ValueError(f"multisine: no frequency of the 1/{period_s:g} s grid in [{f_lo_hz:g}, {f_hi_hz:g}] Hz")
+    phases = np.random.default_rng(seed).uniform(0.0, 2.0 * np.pi, freqs.size)
+    u = np.zeros(t.size)
+    for f, ph in zip(freqs, phases, strict=True):
+        u += np.sin(2.0 * np.pi * f * t + ph)
+    return level * u / np.max(np.abs(u))
+
+
+def excitation_experiment(
+    axis: AxisParams | None = None,
+    friction: Any = "2sep",
+    sensors: SensorParams | None = None,
+    seed: int = 0,
+    level_nm: float = 0.03,
+    speed_mm_s: float = 20.0,
+    distance_mm: float = 30.0,
+    start_mm: float = 100.0,
+) -> AxisLog:
+    """The paper's second experiment on the simulator: the low-gain P-PI of
+    :func:`tracking_experiment` moving slowly (the nut pressed on one flank by the friction)
+    with a multisine torque of peak ``level_nm`` added; returns the log (applied torque)."""
+    from .control import PPI
+    from .simulate import simulate
+
+    axis = axis or AxisParams()
+    ref = ProfileBuilder(start_mm, axis.control_period_s).move_to(start_mm + distance_mm, speed_mm_s).build()
+    d = multisine(ref.n_steps, axis.control_period_s, level_nm, seed=seed)
+    tr = simulate(ref, PPI(kp=0.005, ki=0.05, p=50.0), axis, friction, sensors, residual_nm=d, seed=seed)
+    return AxisLog(tr.t, tr.torque_nm, tr.x_meas_mm)
+
+
+def frequency_response(log: AxisLog, segment_s: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
+    """H1 estimate of the frequency response from the logged torque to the encoder velocity
+    [mm/s per Nm] (scipy ``csd``/``welch`` over ``segment_s`` segments): (frequencies Hz, G)."""
+    from scipy import signal
+
+    dt = log.dt
+    v = np.gradient(log.position_mm, dt)
+    n = max(16, int(round(segment_s / dt)))
+    f, p_uv = signal.csd(log.torque_nm, v, fs=1.0 / dt, nperseg=n, detrend="linear")
+    _, p_uu = signal.welch(log.torque_nm, fs=1.0 / dt, nperseg=n, detrend="linear")
+    keep = f > 0
+    return f[keep], p_uv[keep] / p_uu[keep]
+
+
+@dataclass(frozen=True)
+class NutFit:
+    """Screw/nut stiffness and damping found from an excitation log, with standard errors."""
+
+    screw_stiffness_nm_mm: float
+    screw_damping: float
+    stiffness_se: float
+    damping_se: float
+    residual_rms_mm: float
+
+    def to_dict(self) -> dict[str, float]:
+        return {k: float(v) for k, v in asdict(self).items()}
+
+
+NUT_STARTS = ((100.0, 3e-3), (300.0, 3e-3))  # (stiffness Nm/mm, damping Nm·s/mm) starts
+HIGH_PASS_SAMPLES = 41  # the residual's moving average over this many samples is removed
+
+
+def identify_nut(log: AxisLog, rigid: RigidFit, contact: ContactFit, model: str = "2sep") -> NutFit:
+    """Fit the screw stiffness and damping to an excitation log by replaying its torque open
+    loop on the identified plant (:func:`identified_plant`) and matching the encoder, high-passed
+    (the open-loop replay drifts slowly; the nut shows at hundreds of Hz); scipy
+    ``least_squares`` from ``NUT_STARTS``, the best kept."""
+    from scipy.optimize import least_squares
+
+    axis0, friction = identified_plant(rigid, contact, model)
+    start = float(log.position_mm[0])
+    quiet = SensorParams(quantize=False)
+    kernel = np.ones(HIGH_PASS_SAMPLES) / HIGH_PASS_SAMPLES
+    edge = HIGH_PASS_SAMPLES * 5
+
+    def residual(theta: np.ndarray) -> np.ndarray:
+        from dataclasses import replace
+
+        axis = replace(axis0, screw_stiffness_nm_mm=float(theta[0]), screw_damping=float(theta[1]))
+        tr = _run_torque(log.torque_nm, axis, friction, quiet, 0, start)
+        e = tr.x_meas_mm[: log.position_mm.size] - log.position_mm
+        e = e - np.convolve(e, kernel, mode="same")
+        return e[edge:-edge] * 1e3  # µm
+
+    fit = None
+    for x0 in NUT_STARTS:
+        trial = least_squares(residual, x0=x0, bounds=([10.0, 1e-5], [5000.0, 0.5]), x_scale=[100.0, 3e-3])
+        if fit is None or trial.cost < fit.cost:
+            fit = trial
+    dof = max(1, fit.fun.size - 2)
+    sigma2 = float(fit.fun @ fit.fun) / dof
+    try:
+        se = np.sqrt(np.abs(np.diag(sigma2 * np.linalg.inv(fit.jac.T @ fit.jac))))
+    except np.linalg.LinAlgError:
+        se = np.array([np.inf, np.inf])
+    return NutFit(float(fit.x[0]), float(fit.x[1]), float(se[0]), float(se[1]), math.sqrt(sigma2) * 1e-3)

@@ -142,3 +142,33 @@ def test_the_contact_fit_refuses_a_model_without_presliding():
         identified_plant(rigid, ContactFit(0.02, 20.0, 0, 0, 0), "coulomb")
     with pytest.raises(ValueError, match="leaves no table friction"):
         identified_plant(RigidFit(3.1e-5, 3.7e-4, 0.004, 0, 0, 0, 0, 100), ContactFit(0.02, 20.0, 0, 0, 0))
+
+
+def test_the_nut_from_a_multisine_excitation_and_the_frequency_response():
+    """A drawn plant with its own screw stiffness and damping: the open-loop replay of the
+    excitation log finds the stiffness within 5 % (the damping, weakly visible, within 40 %),
+    and the frequency response's rigid-body line at 15–60 Hz gives the inertia within 3 %."""
+    from presliding_env.friction import make_friction
+    from presliding_env.identify import (
+        backlash_experiment,
+        excitation_experiment,
+        frequency_response,
+        identify_contact,
+        identify_nut,
+    )  # fmt: skip
+    from presliding_env.params import AxisParams, SensorParams
+
+    fr = make_friction("gms").scaled(force_scale=0.9, stiffness_scale=0.9)
+    ax = AxisParams(motor_inertia=1.4e-5, table_inertia=1.5e-5, backlash_mm=0.03, screw_stiffness_nm_mm=170.0,
+                    screw_damping=2.8e-3)  # fmt: skip
+    se = SensorParams(noise_std_mm=1e-4)
+    rigid = identify_rigid(tracking_experiment(ax, fr, se, seed=1))
+    contact = identify_contact(backlash_experiment(ax, fr, se, seed=2, coulomb_nm=rigid.coulomb_nm), rigid, "gms")
+    log = excitation_experiment(ax, fr, se, seed=3)
+    nut = identify_nut(log, rigid, contact, "gms")
+    assert abs(nut.screw_stiffness_nm_mm / 170.0 - 1.0) < 0.05
+    assert abs(nut.screw_damping / 2.8e-3 - 1.0) < 0.4
+    f, g = frequency_response(log)
+    low = (f > 15) & (f < 60)
+    inertia = np.median(1.0 / (np.abs(g[low]) * 2 * np.pi * f[low]))
+    assert abs(inertia / ax.total_inertia - 1.0) < 0.03
