@@ -348,7 +348,9 @@ def identified_plant(
     if nut is not None:
         from dataclasses import replace
 
-        axis = replace(axis, screw_stiffness_nm_mm=nut.screw_stiffness_nm_mm, screw_damping=nut.screw_damping)
+        motor = rigid.inertia * nut.motor_share
+        axis = replace(axis, screw_stiffness_nm_mm=nut.screw_stiffness_nm_mm, screw_damping=nut.screw_damping,
+                       motor_inertia=motor, table_inertia=rigid.inertia - motor)  # fmt: skip
     return axis, friction
 
 
@@ -411,13 +413,16 @@ def frequency_response(log: AxisLog, segment_s: float = 0.5) -> tuple[np.ndarray
 
 @dataclass(frozen=True)
 class NutFit:
-    """Screw/nut stiffness and damping found from an excitation log, with standard errors."""
+    """Screw/nut stiffness and damping, and the motor's share of the inertia, found from an
+    excitation log, with standard errors."""
 
     screw_stiffness_nm_mm: float
     screw_damping: float
     stiffness_se: float
     damping_se: float
     residual_rms_mm: float
+    motor_share: float = 0.5
+    motor_share_se: float = 0.0
 
     def to_dict(self) -> dict[str, float]:
         return {k: float(v) for k, v in asdict(self).items()}
@@ -428,7 +433,8 @@ HIGH_PASS_SAMPLES = 41  # the residual's moving average over this many samples i
 
 
 def identify_nut(log: AxisLog, rigid: RigidFit, contact: ContactFit, model: str = "2sep") -> NutFit:
-    """Fit the screw stiffness and damping to an excitation log by replaying its torque open
+    """Fit the screw stiffness and damping and the motor's share of the inertia (the resonance
+    and anti-resonance set both) to an excitation log by replaying its torque open
     loop on the identified plant (:func:`identified_plant`) and matching the encoder, high-passed
     (the open-loop replay drifts slowly; the nut shows at hundreds of Hz); scipy
     ``least_squares`` from ``NUT_STARTS``, the best kept."""
@@ -440,24 +446,31 @@ def identify_nut(log: AxisLog, rigid: RigidFit, contact: ContactFit, model: str 
     kernel = np.ones(HIGH_PASS_SAMPLES) / HIGH_PASS_SAMPLES
     edge = HIGH_PASS_SAMPLES * 5
 
+    total = axis0.total_inertia
+
     def residual(theta: np.ndarray) -> np.ndarray:
         from dataclasses import replace
 
-        axis = replace(axis0, screw_stiffness_nm_mm=float(theta[0]), screw_damping=float(theta[1]))
+        motor = total * float(theta[2])
+        axis = replace(axis0, screw_stiffness_nm_mm=float(theta[0]), screw_damping=float(theta[1]),
+                       motor_inertia=motor, table_inertia=total - motor)  # fmt: skip
         tr = _run_torque(log.torque_nm, axis, friction, quiet, 0, start)
         e = tr.x_meas_mm[: log.position_mm.size] - log.position_mm
         e = e - np.convolve(e, kernel, mode="same")
         return e[edge:-edge] * 1e3  # µm
 
+    share0 = axis0.motor_inertia / total
     fit = None
     for x0 in NUT_STARTS:
-        trial = least_squares(residual, x0=x0, bounds=([10.0, 1e-5], [5000.0, 0.5]), x_scale=[100.0, 3e-3])
+        trial = least_squares(residual, x0=[*x0, share0], bounds=([10.0, 1e-5, 0.05], [5000.0, 0.5, 0.95]),
+                              x_scale=[100.0, 3e-3, 0.1])  # fmt: skip
         if fit is None or trial.cost < fit.cost:
             fit = trial
-    dof = max(1, fit.fun.size - 2)
+    dof = max(1, fit.fun.size - 3)
     sigma2 = float(fit.fun @ fit.fun) / dof
     try:
         se = np.sqrt(np.abs(np.diag(sigma2 * np.linalg.inv(fit.jac.T @ fit.jac))))
     except np.linalg.LinAlgError:
-        se = np.array([np.inf, np.inf])
-    return NutFit(float(fit.x[0]), float(fit.x[1]), float(se[0]), float(se[1]), math.sqrt(sigma2) * 1e-3)
+        se = np.array([np.inf, np.inf, np.inf])
+    return NutFit(float(fit.x[0]), float(fit.x[1]), float(se[0]), float(se[1]), math.sqrt(sigma2) * 1e-3,
+                  motor_share=float(fit.x[2]), motor_share_se=float(se[2]))  # fmt: skip

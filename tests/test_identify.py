@@ -146,7 +146,8 @@ def test_the_contact_fit_refuses_a_model_without_presliding():
 
 def test_the_nut_from_a_multisine_excitation_and_the_frequency_response():
     """A drawn plant with its own screw stiffness and damping: the open-loop replay of the
-    excitation log finds the stiffness within 5 % (the damping, weakly visible, within 40 %),
+    excitation log finds the stiffness within 8 % (the damping, weakly visible, within 40 %) and
+    the motor's share of the inertia within 0.08,
     and the frequency response's rigid-body line at 15–60 Hz gives the inertia within 3 %."""
     from presliding_env.friction import make_friction
     from presliding_env.identify import (
@@ -166,7 +167,8 @@ def test_the_nut_from_a_multisine_excitation_and_the_frequency_response():
     contact = identify_contact(backlash_experiment(ax, fr, se, seed=2, coulomb_nm=rigid.coulomb_nm), rigid, "gms")
     log = excitation_experiment(ax, fr, se, seed=3)
     nut = identify_nut(log, rigid, contact, "gms")
-    assert abs(nut.screw_stiffness_nm_mm / 170.0 - 1.0) < 0.05
+    assert abs(nut.screw_stiffness_nm_mm / 170.0 - 1.0) < 0.08
+    assert abs(nut.motor_share - ax.motor_inertia / ax.total_inertia) < 0.08
     assert abs(nut.screw_damping / 2.8e-3 - 1.0) < 0.4
     f, g = frequency_response(log)
     low = (f > 15) & (f < 60)
