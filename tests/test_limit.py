@@ -116,3 +116,24 @@ def test_the_stored_plans_still_give_the_recorded_limit(suite):
     assert got == pytest.approx(recorded, rel=0, abs=1e-12), (
         f"the limit of {suite} moved: {got} vs recorded {recorded}; re-plan with python -m baselines limit --write"
     )
+
+
+def test_the_clis_print_the_limit_row_and_the_scores(tmp_path):
+    """baselines benchmark adds the limit row (‡) and the score columns where plans are stored,
+    and says how to plan them where they are not; baselines limit prints a suite's table."""
+    import subprocess
+    import sys
+
+    def run(*args):
+        r = subprocess.run([sys.executable, "-m", "baselines", *args], capture_output=True, text=True, timeout=300)
+        assert r.returncode == 0, r.stderr[-2000:]
+        return r.stdout
+
+    out = run("benchmark", "--suite", "paper", "--controllers", "p-pi,p-pi-fffo")
+    assert "limit‡" in out and "score med" in out and "privileged, not a competitor" in out
+    fffo = next(line for line in out.splitlines() if line.startswith("p-pi-fffo "))
+    assert fffo.split()[-2:] == ["+0.00", "+0.00"]
+    out = run("benchmark", "--suite", "paper", "--controllers", "p-pi", "--seeds", "3")
+    assert "limit: not stored for suite paper seeds 3..3" in out and "--limit plan" in out
+    out = run("limit", "--suites", "paper")
+    assert "suite=paper seed=0 (stored plans)" in out and "limit‡" in out
