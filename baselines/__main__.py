@@ -240,6 +240,10 @@ def build_parser() -> argparse.ArgumentParser:
         "--excitation", type=Path,
         help="with --staircase: a multisine excitation log (identify.excitation_experiment): also fit the nut",
     )  # fmt: skip
+    idf.add_argument(
+        "--stribeck", type=Path,
+        help="with --staircase: a constant-speed log (identify.stribeck_experiment): also fit Fs and Vs",
+    )  # fmt: skip
     idf.add_argument("--model", choices=("2sep", "lugre", "gms", "dahl", "elastoplastic"), default="2sep",
                      help="friction model of the contact fit (default 2sep)")  # fmt: skip
     idf.add_argument("--out", type=Path, help="write the fits, the FFFO's nominal model and the plant as JSON")
@@ -290,7 +294,16 @@ def cmd_identify(args: argparse.Namespace) -> int:
             print(f"screw stiffness {nut.screw_stiffness_nm_mm:.1f} ± {nut.stiffness_se:.1f} Nm/mm, "
                   f"damping {nut.screw_damping:.2e} ± {nut.damping_se:.0e} Nm·s/mm")  # fmt: skip
             out["nut_fit"] = nut.to_dict()
-        axis, friction = idf.identified_plant(fit, contact, args.model, nut=nut)
+        stribeck = None
+        if args.stribeck is not None:
+            if args.simulate:
+                written = idf.write_log(idf.stribeck_experiment(), args.stribeck)
+                print(f"wrote {written} (the constant-speed moves on the default axis)")
+            stribeck = idf.identify_stribeck(idf.load_log(args.stribeck), fit, contact, args.model, nut)
+            print(f"Fs {stribeck.fs_nm:.4f} ± {stribeck.fs_se:.4f} Nm, Vs {stribeck.vs_mm_s:.2f} ± "
+                  f"{stribeck.vs_se:.2f} mm/s")  # fmt: skip
+            out["stribeck_fit"] = stribeck.to_dict()
+        axis, friction = idf.identified_plant(fit, contact, args.model, nut=nut, stribeck=stribeck)
         out.update(contact_fit=contact.to_dict(), axis=axis.to_dict(), friction=friction.to_dict())
     if args.out:
         nominal = fit.fffo_nominal()

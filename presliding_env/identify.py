@@ -316,12 +316,14 @@ def identified_plant(
     model: str = "2sep",
     bearing_friction_nm: float = 0.005,
     nut: NutFit | None = None,
+    stribeck: StribeckFit | None = None,
 ) -> tuple[AxisParams, Any]:
     """The simulator's plant from the fits: the default two-mass axis with the identified
     inertia and viscous damping (split between motor and table as on the default axis), backlash
     and bearing friction; the friction ``model`` at the identified Coulomb level (less the
     bearings') with its initial presliding stiffness at the identified k, other parameters at
-    their defaults; with ``nut``, its screw stiffness and damping.
+    their defaults; with ``nut``, its screw stiffness, damping and inertia split; with
+    ``stribeck``, its Fs and Vs.
     ``simulate(ref, ctrl, *identified_plant(...))`` re-simulates the axis."""
     from .friction import make_friction
 
@@ -339,6 +341,8 @@ def identified_plant(
                          "or elastoplastic")  # fmt: skip
     friction = nominal.scaled(force_scale=fc_table / nominal.coulomb_nm)
     friction = friction.scaled(stiffness_scale=contact.k_nm_mm / friction.presliding_stiffness)
+    if stribeck is not None:
+        friction = friction.replace(fs_nm=stribeck.fs_nm, vs_mm_s=stribeck.vs_mm_s)
     viscous = max(rigid.viscous, 0.0)
     axis = AxisParams(
         motor_inertia=rigid.inertia * share, table_inertia=rigid.inertia * (1 - share),
@@ -474,3 +478,82 @@ def identify_nut(log: AxisLog, rigid: RigidFit, contact: ContactFit, model: str 
         se = np.array([np.inf, np.inf, np.inf])
     return NutFit(float(fit.x[0]), float(fit.x[1]), float(se[0]), float(se[1]), math.sqrt(sigma2) * 1e-3,
                   motor_share=float(fit.x[2]), motor_share_se=float(se[2]))  # fmt: skip
+
+
+# ---------------------------------------------------------------------------------------
+# The Stribeck curve: slow constant-speed moves under the paper's P-PI, fitted by simulation
+
+STRIBECK_SPEEDS = (0.3, 0.6, 1.0, 2.0, 4.0, 8.0, 16.0, 40.0)  # [mm/s]
+TORQUE_AVERAGE_S = 0.05  # the torque residual of the Stribeck fit is averaged over this window
+
+
+def stribeck_reference(speeds_mm_s: tuple[float, ...] = STRIBECK_SPEEDS, start_mm: float = 200.0) -> Any:
+    """Out-and-back moves at each speed (at least 0.5 mm, 0.4 s of motion), with 50 ms holds."""
+    b = ProfileBuilder(start_mm).hold(0.05)
+    for v in speeds_mm_s:
+        dist = max(0.5, 0.4 * v)
+        b.move_to(start_mm + dist, v).hold(0.05).move_to(start_mm, v).hold(0.05)
+    return b.build()
+
+
+def stribeck_experiment(
+    axis: AxisParams | None = None, friction: Any = "2sep", sensors: SensorParams | None = None, seed: int = 0
+) -> AxisLog:
+    """The paper's P-PI (default gains) tracking :func:`stribeck_reference` on the simulator."""
+    from .simulate import simulate
+
+    tr = simulate(stribeck_reference(), "p-pi", axis, friction, sensors, seed=seed)
+    return AxisLog(tr.t, tr.torque_nm, tr.x_meas_mm)
+
+
+@dataclass(frozen=True)
+class StribeckFit:
+    """Static friction level Fs (the table's) and Stribeck velocity Vs, with standard errors."""
+
+    fs_nm: float
+    vs_mm_s: float
+    fs_se: float
+    vs_se: float
+    residual_rms_nm: float
+
+    def to_dict(self) -> dict[str, float]:
+        return {k: float(v) for k, v in asdict(self).items()}
+
+
+def identify_stribeck(
+    log: AxisLog, rigid: RigidFit, contact: ContactFit, model: str = "2sep", nut: NutFit | None = None
+) -> StribeckFit:
+    """Fit the model's Fs and Vs to a :func:`stribeck_experiment` log (the same reference and
+    gains run on the axis) by re-running the experiment on the identified plant and matching the
+    torque averaged over ``TORQUE_AVERAGE_S`` (scipy ``least_squares`` with bounds).  At these
+    speeds the friction under closed-loop ripple and the model's own lag is not the static curve
+    S(v), so the curve is fitted through the model rather than read off the mean torques."""
+    from dataclasses import replace
+
+    from scipy.optimize import least_squares
+
+    from .simulate import simulate
+
+    axis, friction0 = identified_plant(rigid, contact, model, nut=nut)
+    if not hasattr(friction0, "vs_mm_s"):
+        raise ValueError(f"identify_stribeck: model={model!r} has no Stribeck curve; choose 2sep, lugre, gms or "
+                         "elastoplastic")  # fmt: skip
+    ref = stribeck_reference(start_mm=float(log.position_mm[0]))
+    n = min(ref.n_steps, log.torque_nm.size)
+    w = max(1, int(round(TORQUE_AVERAGE_S / log.dt)))
+    kernel = np.ones(w) / w
+    logged = np.convolve(log.torque_nm[:n], kernel, mode="valid")[::w]
+    fc = friction0.fc_nm
+
+    def residual(theta: np.ndarray) -> np.ndarray:
+        fr = replace(friction0, fs_nm=fc + float(theta[0]), vs_mm_s=float(theta[1]))
+        tr = simulate(ref, "p-pi", axis, fr, SensorParams(quantize=False))
+        return (np.convolve(tr.torque_nm[:n], kernel, mode="valid")[::w] - logged) * 1e3  # mNm
+
+    fit = least_squares(residual, x0=[0.3 * fc, 2.0], bounds=([0.0, 0.05], [2.0 * fc, 50.0]), x_scale=[0.01, 1.0])
+    sigma2 = float(fit.fun @ fit.fun) / max(1, fit.fun.size - 2)
+    try:
+        se = np.sqrt(np.abs(np.diag(sigma2 * np.linalg.inv(fit.jac.T @ fit.jac))))
+    except np.linalg.LinAlgError:
+        se = np.array([np.inf, np.inf])
+    return StribeckFit(fc + float(fit.x[0]), float(fit.x[1]), float(se[0]), float(se[1]), math.sqrt(sigma2) * 1e-3)

@@ -174,3 +174,22 @@ def test_the_nut_from_a_multisine_excitation_and_the_frequency_response():
     low = (f > 15) & (f < 60)
     inertia = np.median(1.0 / (np.abs(g[low]) * 2 * np.pi * f[low]))
     assert abs(inertia / ax.total_inertia - 1.0) < 0.03
+
+
+def test_the_stribeck_curve_from_constant_speed_moves():
+    """Slow constant-speed moves under the paper's P-PI, fitted through the model: Fs within
+    5 % and Vs within 15 % on a drawn 2SEP plant (the mean torques alone would be biased: the
+    friction under closed-loop ripple is not the static curve)."""
+    from presliding_env.friction import make_friction
+    from presliding_env.identify import backlash_experiment, identify_contact, identify_stribeck, stribeck_experiment
+    from presliding_env.params import AxisParams, SensorParams
+
+    fr = make_friction("2sep").scaled(force_scale=1.1, stiffness_scale=1.1)
+    fr = fr.replace(fs_nm=1.4 * fr.fc_nm, vs_mm_s=1.5)
+    ax = AxisParams(motor_inertia=1.35e-5, table_inertia=1.44e-5, backlash_mm=0.025)
+    se = SensorParams(noise_std_mm=1e-4)
+    rigid = identify_rigid(tracking_experiment(ax, fr, se, seed=1))
+    contact = identify_contact(backlash_experiment(ax, fr, se, seed=2, coulomb_nm=rigid.coulomb_nm), rigid)
+    fit = identify_stribeck(stribeck_experiment(ax, fr, se, seed=4), rigid, contact)
+    assert abs(fit.fs_nm / fr.fs_nm - 1.0) < 0.05, fit
+    assert abs(fit.vs_mm_s / 1.5 - 1.0) < 0.15, fit
