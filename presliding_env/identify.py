@@ -258,9 +258,17 @@ class ContactFit:
     backlash_se: float
     k_se: float
     residual_rms_mm: float
+    shape_field: str = ""  # the model's presliding shape parameter fitted too ("" = none)
+    shape: float = math.nan
+    shape_se: float = math.nan
 
-    def to_dict(self) -> dict[str, float]:
-        return {k: float(v) for k, v in asdict(self).items()}
+    def to_dict(self) -> dict[str, Any]:
+        return {k: (v if isinstance(v, str) else float(v)) for k, v in asdict(self).items()}
+
+
+SHAPE_FIELDS = {"2sep": "b_nm_mm", "lugre": "sigma1_nm_s_mm", "elastoplastic": "sigma1_nm_s_mm"}
+"""The presliding shape parameter the staircase also fits, per model (2SEP's force lag, the
+bristle damping); GMS and Dahl keep their shape at the defaults."""
 
 
 def identify_contact(
@@ -273,23 +281,30 @@ def identify_contact(
     default axis), the table's Coulomb level = the fit's minus ``bearing_friction_nm``, the
     model's other parameters at their defaults (force levels scaled to that Coulomb level); the
     simulated encoder (unquantized) is compared with the logged one, from
-    the starts ``CONTACT_STARTS``, the best kept.  The standard errors come from the Jacobian
-    with independent residuals assumed: a lower bound (quantization errors are correlated)."""
+    the starts ``CONTACT_STARTS``, the best kept, then with the model's shape parameter
+    (``SHAPE_FIELDS``) fitted too from there.  The standard errors come from the Jacobian with
+    independent residuals assumed: a lower bound (quantization errors are correlated)."""
     from scipy.optimize import least_squares
+
+    from .friction import make_friction
 
     start = float(log.position_mm[0])
     identified_plant(rigid, ContactFit(0.02, 1.0, 0.0, 0.0, 0.0), model, bearing_friction_nm)  # checks the inputs
     x_meas = log.position_mm - start
     quiet = SensorParams(quantize=False)
 
+    shape_field = SHAPE_FIELDS.get(model, "")
+
     def simulated(theta: np.ndarray) -> np.ndarray:
-        axis, friction = identified_plant(rigid, ContactFit(float(theta[0]), float(theta[1]), 0.0, 0.0, 0.0), model,
-                                          bearing_friction_nm)  # fmt: skip
+        with_shape = theta.size > 2
+        shape = float(theta[2]) if with_shape else math.nan
+        trial = ContactFit(float(theta[0]), float(theta[1]), 0.0, 0.0, 0.0, shape_field if with_shape else "", shape)
+        axis, friction = identified_plant(rigid, trial, model, bearing_friction_nm)
         tr = _run_torque(log.torque_nm, axis, friction, quiet, 0, 200.0)
         return tr.x_meas_mm[: x_meas.size] - 200.0
 
     def residual(theta: np.ndarray) -> np.ndarray:
-        return (simulated(theta) - x_meas) * 1e3  # µm
+        return (simulated(np.asarray(theta)) - x_meas) * 1e3  # µm
 
     fit = None
     for x0 in CONTACT_STARTS:  # a few starts: the staircase's cost has local minima
@@ -297,16 +312,20 @@ def identify_contact(
                               diff_step=[1e-3, 1e-3])  # fmt: skip
         if fit is None or trial.cost < fit.cost:
             fit = trial
-    dof = max(1, x_meas.size - 2)
-    sigma2 = float(fit.fun @ fit.fun) / dof
+    if shape_field:
+        d = float(getattr(make_friction(model), shape_field))
+        fit = least_squares(residual, x0=[*fit.x, d], bounds=([0.0, 0.5, d / 50], [0.2, 2000.0, d * 50]),
+                            x_scale=[0.01, 10.0, d], diff_step=[1e-3, 1e-3, 1e-3])  # fmt: skip
+    n_par = fit.x.size
+    sigma2 = float(fit.fun @ fit.fun) / max(1, x_meas.size - n_par)
     try:
-        cov = sigma2 * np.linalg.inv(fit.jac.T @ fit.jac)
-        se = np.sqrt(np.abs(np.diag(cov)))
+        se = np.sqrt(np.abs(np.diag(sigma2 * np.linalg.inv(fit.jac.T @ fit.jac))))
     except np.linalg.LinAlgError:
-        se = np.array([np.inf, np.inf])
+        se = np.full(n_par, np.inf)
     return ContactFit(
         backlash_mm=float(fit.x[0]), k_nm_mm=float(fit.x[1]), backlash_se=float(se[0]), k_se=float(se[1]),
-        residual_rms_mm=math.sqrt(sigma2) * 1e-3,
+        residual_rms_mm=math.sqrt(sigma2) * 1e-3, shape_field=shape_field if n_par > 2 else "",
+        shape=float(fit.x[2]) if n_par > 2 else math.nan, shape_se=float(se[2]) if n_par > 2 else math.nan,
     )  # fmt: skip
 
 
@@ -341,6 +360,8 @@ def identified_plant(
                          "or elastoplastic")  # fmt: skip
     friction = nominal.scaled(force_scale=fc_table / nominal.coulomb_nm)
     friction = friction.scaled(stiffness_scale=contact.k_nm_mm / friction.presliding_stiffness)
+    if contact.shape_field:
+        friction = friction.replace(**{contact.shape_field: contact.shape})
     if stribeck is not None:
         friction = friction.replace(fs_nm=stribeck.fs_nm, vs_mm_s=stribeck.vs_mm_s)
     viscous = max(rigid.viscous, 0.0)
