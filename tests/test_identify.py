@@ -127,6 +127,10 @@ def test_backlash_and_presliding_stiffness_from_the_staircase_and_a_held_out_mov
     contact = identify_contact(backlash_experiment(ax, fr, se, seed=2, coulomb_nm=rigid.coulomb_nm), rigid, model)
     assert abs(contact.backlash_mm - backlash_mm) < 0.5e-3
     assert abs(contact.k_nm_mm / fr.presliding_stiffness - 1.0) < 0.10
+    if model in ("2sep", "lugre"):  # their shape parameter (force lag b, bristle damping σ1) is fitted too
+        assert contact.shape_field and abs(contact.shape / getattr(fr, contact.shape_field) - 1.0) < 0.10
+    else:
+        assert contact.shape_field == ""
     held_out = (ProfileBuilder(150.0).hold(0.02).move_to(151.0, 250).hold(0.1).move_to(150.7, 500).hold(0.15)
                 .move_to(155.0, 500).hold(0.2).move_to(154.98, 500).hold(0.15).build())  # fmt: skip
     true = simulate(held_out, "p-pi-fffo", ax, fr, se, seed=3)
