@@ -68,6 +68,13 @@ class AxisLog:
         return float(np.median(np.diff(self.t_s)))
 
 
+def log_of(trajectory: Any) -> AxisLog:
+    """The log a drive records of any simulated run (:class:`presliding_env.Trajectory` from
+    ``simulate``, an env's ``trajectory``): time, applied torque and the encoder reading, with
+    the run's quantization and noise.  Every experiment below records through it."""
+    return AxisLog(trajectory.t, trajectory.torque_nm, trajectory.x_meas_mm)
+
+
 def load_log(path: str | Path) -> AxisLog:
     """An :class:`AxisLog` from a CSV with a header naming ``t_s, torque_nm, position_mm`` (other
     columns ignored) or an ``.npz`` with those arrays."""
@@ -184,7 +191,7 @@ def tracking_experiment(
 
     ref = reference if reference is not None else tracking_reference()
     tr = simulate(ref, PPI(kp=0.005, ki=0.05, p=50.0), axis=axis, friction=friction, sensors=sensors, seed=seed)
-    return AxisLog(tr.t, tr.torque_nm, tr.x_meas_mm)
+    return log_of(tr)
 
 
 def write_log(log: AxisLog, path: str | Path) -> Path:
@@ -246,7 +253,7 @@ def backlash_experiment(
     axis = axis or AxisParams()
     torque = staircase_torque(coulomb_nm, dt=axis.control_period_s)
     tr = _run_torque(torque, axis, friction, sensors or SensorParams(), seed, start_mm)
-    return AxisLog(tr.t, tr.torque_nm, tr.x_meas_mm)
+    return log_of(tr)
 
 
 @dataclass(frozen=True)
@@ -419,7 +426,7 @@ def excitation_experiment(
     ref = ProfileBuilder(start_mm, axis.control_period_s).move_to(start_mm + distance_mm, speed_mm_s).build()
     d = multisine(ref.n_steps, axis.control_period_s, level_nm, seed=seed)
     tr = simulate(ref, PPI(kp=0.005, ki=0.05, p=50.0), axis, friction, sensors, residual_nm=d, seed=seed)
-    return AxisLog(tr.t, tr.torque_nm, tr.x_meas_mm)
+    return log_of(tr)
 
 
 def frequency_response(log: AxisLog, segment_s: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
@@ -524,7 +531,7 @@ def stribeck_experiment(
     from .simulate import simulate
 
     tr = simulate(stribeck_reference(), "p-pi", axis, friction, sensors, seed=seed)
-    return AxisLog(tr.t, tr.torque_nm, tr.x_meas_mm)
+    return log_of(tr)
 
 
 @dataclass(frozen=True)

@@ -197,3 +197,16 @@ def test_the_stribeck_curve_from_constant_speed_moves():
     fit = identify_stribeck(stribeck_experiment(ax, fr, se, seed=4), rigid, contact)
     assert abs(fit.fs_nm / fr.fs_nm - 1.0) < 0.05, fit
     assert abs(fit.vs_mm_s / 1.5 - 1.0) < 0.15, fit
+
+
+def test_any_simulated_run_gives_a_drive_log():
+    """log_of: a simulated run with quantization and noise as the log a drive records."""
+    from presliding_env.identify import log_of
+
+    ref = pe.settling_move(0.5, start_mm=100.0, hold_s=0.1)
+    tr = pe.simulate(ref, "p-pi", sensors=pe.SensorParams(noise_std_mm=2e-4), seed=1)
+    log = log_of(tr)
+    np.testing.assert_array_equal(log.position_mm, tr.x_meas_mm)
+    np.testing.assert_array_equal(log.torque_nm, tr.torque_nm)
+    counts = log.position_mm / pe.SensorParams().resolution_mm
+    assert np.allclose(counts, np.round(counts), atol=1e-6)
