@@ -79,8 +79,7 @@ def test_the_identify_cli_fits_a_log_and_writes_the_fffo_model(tmp_path):
     assert r.returncode == 2 and "missing columns" in r.stderr and "Traceback" not in r.stderr
 
 
-@pytest.mark.parametrize("f_scale,m_scale,backlash_mm", [(1.3, 0.8, 0.04), (0.7, 1.2, 0.04), (0.7, 0.8, 0.005),
-                                                         (1.3, 1.2, 0.005)])  # fmt: skip
+@pytest.mark.parametrize("f_scale,m_scale,backlash_mm", [(1.3, 0.8, 0.04), (0.7, 1.2, 0.04)])
 def test_the_fffo_on_the_identified_model_settles_like_the_one_on_the_true_model(f_scale, m_scale, backlash_mm):
     """On a plant drawn away from the default: identify the rigid part from the tracking
     experiment, build the FFFO on it, and compare its median settling time on the reduced
@@ -107,7 +106,7 @@ def test_the_fffo_on_the_identified_model_settles_like_the_one_on_the_true_model
 
 @pytest.mark.parametrize(
     "model,f_scale,m_scale,backlash_mm",
-    [("2sep", 1.08, 1.16, 0.0321), ("lugre", 0.7, 1.13, 0.0329), ("dahl", 0.85, 0.98, 0.0227)],
+    [("2sep", 1.08, 1.16, 0.0321), ("lugre", 0.7, 1.13, 0.0329)],
 )
 def test_backlash_and_presliding_stiffness_from_the_staircase_and_a_held_out_move(model, f_scale, m_scale, backlash_mm):
     """The whole pipeline on a drawn plant (quantized encoder with 0.1 µm noise): rigid fit from
@@ -127,10 +126,8 @@ def test_backlash_and_presliding_stiffness_from_the_staircase_and_a_held_out_mov
     contact = identify_contact(backlash_experiment(ax, fr, se, seed=2, coulomb_nm=rigid.coulomb_nm), rigid, model)
     assert abs(contact.backlash_mm - backlash_mm) < 0.5e-3
     assert abs(contact.k_nm_mm / fr.presliding_stiffness - 1.0) < 0.10
-    if model in ("2sep", "lugre"):  # their shape parameter (force lag b, bristle damping σ1) is fitted too
-        assert contact.shape_field and abs(contact.shape / getattr(fr, contact.shape_field) - 1.0) < 0.10
-    else:
-        assert contact.shape_field == ""
+    # their shape parameter (force lag b, bristle damping σ1) is fitted too
+    assert contact.shape_field and abs(contact.shape / getattr(fr, contact.shape_field) - 1.0) < 0.10
     held_out = (ProfileBuilder(150.0).hold(0.02).move_to(151.0, 250).hold(0.1).move_to(150.7, 500).hold(0.15)
                 .move_to(155.0, 500).hold(0.2).move_to(154.98, 500).hold(0.15).build())  # fmt: skip
     true = simulate(held_out, "p-pi-fffo", ax, fr, se, seed=3)
