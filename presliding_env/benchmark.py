@@ -247,18 +247,8 @@ def evaluate(
         numba.set_num_threads(max(1, min(n_workers, numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
     for i, seed in enumerate(seeds):
         scenarios = make_suite(suite, seed, size) if isinstance(suite, str) else list(suite)
-        ilc = None if is_limit else make_ilc(policy_or_controller)
-        if is_limit:
-            from .oracle import suite_plans
-
-            plans = suite_plans(suite if isinstance(suite, str) else None, scenarios, seed, size)
-            trs = simulate_batch(
-                [sc.reference for sc in scenarios], "none", [sc.axis for sc in scenarios],
-                [sc.friction for sc in scenarios], [sc.sensors for sc in scenarios], seed=seed, residuals_nm=plans,
-            )  # fmt: skip
-            for sc, tr in zip(scenarios, trs, strict=True):
-                records += _records_from_trajectory(cname, sc, seed, tr, {"privileged": True})
-        elif ilc is not None:
+        ilc = make_ilc(policy_or_controller)
+        if ilc is not None:
             trs, _ = learn(
                 ilc,
                 [sc.reference for sc in scenarios],
@@ -276,8 +266,14 @@ def evaluate(
             trs = rollout_policy(policy_or_controller, scenarios, seed)
             for sc, tr in zip(scenarios, trs, strict=True):
                 records += _records_from_trajectory(cname, sc, seed, tr)
-        else:
-            ctrl = make_controller(policy_or_controller)
+        else:  # a reference controller, or the limit: its planned torques as the residual of "none"
+            if is_limit:
+                from .oracle import suite_plans
+
+                residuals = suite_plans(suite if isinstance(suite, str) else None, scenarios, seed, size)
+                ctrl, extra = make_controller("none"), {"privileged": True}
+            else:
+                ctrl, residuals, extra = make_controller(policy_or_controller), None, None
             trs = simulate_batch(
                 [sc.reference for sc in scenarios],
                 ctrl,
@@ -285,9 +281,10 @@ def evaluate(
                 [sc.friction for sc in scenarios],
                 [sc.sensors for sc in scenarios],
                 seed=seed,
+                residuals_nm=residuals,
             )
             for sc, tr in zip(scenarios, trs, strict=True):
-                records += _records_from_trajectory(cname, sc, seed, tr)
+                records += _records_from_trajectory(cname, sc, seed, tr, extra)
         if progress:
             progress(i + 1, len(seeds))
     return records

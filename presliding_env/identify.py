@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import csv
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -273,6 +273,17 @@ class ContactFit:
         return {k: (v if isinstance(v, str) else float(v)) for k, v in asdict(self).items()}
 
 
+def _fit_errors(fit: Any) -> tuple[float, np.ndarray]:
+    """RMS residual and the parameters' standard errors of a scipy ``least_squares`` result,
+    from the Jacobian with independent residuals assumed (a lower bound for correlated ones)."""
+    sigma2 = float(fit.fun @ fit.fun) / max(1, fit.fun.size - fit.x.size)
+    try:
+        se = np.sqrt(np.abs(np.diag(sigma2 * np.linalg.inv(fit.jac.T @ fit.jac))))
+    except np.linalg.LinAlgError:
+        se = np.full(fit.x.size, np.inf)
+    return math.sqrt(sigma2), se
+
+
 SHAPE_FIELDS = {"2sep": "b_nm_mm", "lugre": "sigma1_nm_s_mm", "elastoplastic": "sigma1_nm_s_mm"}
 """The presliding shape parameter the staircase also fits, per model (2SEP's force lag, the
 bristle damping); GMS and Dahl keep their shape at the defaults."""
@@ -324,14 +335,10 @@ def identify_contact(
         fit = least_squares(residual, x0=[*fit.x, d], bounds=([0.0, 0.5, d / 50], [0.2, 2000.0, d * 50]),
                             x_scale=[0.01, 10.0, d], diff_step=[1e-3, 1e-3, 1e-3])  # fmt: skip
     n_par = fit.x.size
-    sigma2 = float(fit.fun @ fit.fun) / max(1, x_meas.size - n_par)
-    try:
-        se = np.sqrt(np.abs(np.diag(sigma2 * np.linalg.inv(fit.jac.T @ fit.jac))))
-    except np.linalg.LinAlgError:
-        se = np.full(n_par, np.inf)
+    rms, se = _fit_errors(fit)
     return ContactFit(
         backlash_mm=float(fit.x[0]), k_nm_mm=float(fit.x[1]), backlash_se=float(se[0]), k_se=float(se[1]),
-        residual_rms_mm=math.sqrt(sigma2) * 1e-3, shape_field=shape_field if n_par > 2 else "",
+        residual_rms_mm=rms * 1e-3, shape_field=shape_field if n_par > 2 else "",
         shape=float(fit.x[2]) if n_par > 2 else math.nan, shape_se=float(se[2]) if n_par > 2 else math.nan,
     )  # fmt: skip
 
@@ -378,8 +385,6 @@ def identified_plant(
         backlash_mm=contact.backlash_mm, bearing_friction_nm=bearing_friction_nm,
     )  # fmt: skip
     if nut is not None:
-        from dataclasses import replace
-
         motor = rigid.inertia * nut.motor_share
         axis = replace(axis, screw_stiffness_nm_mm=nut.screw_stiffness_nm_mm, screw_damping=nut.screw_damping,
                        motor_inertia=motor, table_inertia=rigid.inertia - motor)  # fmt: skip
@@ -481,8 +486,6 @@ def identify_nut(log: AxisLog, rigid: RigidFit, contact: ContactFit, model: str 
     total = axis0.total_inertia
 
     def residual(theta: np.ndarray) -> np.ndarray:
-        from dataclasses import replace
-
         motor = total * float(theta[2])
         axis = replace(axis0, screw_stiffness_nm_mm=float(theta[0]), screw_damping=float(theta[1]),
                        motor_inertia=motor, table_inertia=total - motor)  # fmt: skip
@@ -498,13 +501,8 @@ def identify_nut(log: AxisLog, rigid: RigidFit, contact: ContactFit, model: str 
                               x_scale=[100.0, 3e-3, 0.1])  # fmt: skip
         if fit is None or trial.cost < fit.cost:
             fit = trial
-    dof = max(1, fit.fun.size - 3)
-    sigma2 = float(fit.fun @ fit.fun) / dof
-    try:
-        se = np.sqrt(np.abs(np.diag(sigma2 * np.linalg.inv(fit.jac.T @ fit.jac))))
-    except np.linalg.LinAlgError:
-        se = np.array([np.inf, np.inf, np.inf])
-    return NutFit(float(fit.x[0]), float(fit.x[1]), float(se[0]), float(se[1]), math.sqrt(sigma2) * 1e-3,
+    rms, se = _fit_errors(fit)
+    return NutFit(float(fit.x[0]), float(fit.x[1]), float(se[0]), float(se[1]), rms * 1e-3,
                   motor_share=float(fit.x[2]), motor_share_se=float(se[2]))  # fmt: skip
 
 
@@ -556,8 +554,6 @@ def identify_stribeck(
     torque averaged over ``TORQUE_AVERAGE_S`` (scipy ``least_squares`` with bounds).  At these
     speeds the friction under closed-loop ripple and the model's own lag is not the static curve
     S(v), so the curve is fitted through the model rather than read off the mean torques."""
-    from dataclasses import replace
-
     from scipy.optimize import least_squares
 
     from .simulate import simulate
@@ -579,9 +575,5 @@ def identify_stribeck(
         return (np.convolve(tr.torque_nm[:n], kernel, mode="valid")[::w] - logged) * 1e3  # mNm
 
     fit = least_squares(residual, x0=[0.3 * fc, 2.0], bounds=([0.0, 0.05], [2.0 * fc, 50.0]), x_scale=[0.01, 1.0])
-    sigma2 = float(fit.fun @ fit.fun) / max(1, fit.fun.size - 2)
-    try:
-        se = np.sqrt(np.abs(np.diag(sigma2 * np.linalg.inv(fit.jac.T @ fit.jac))))
-    except np.linalg.LinAlgError:
-        se = np.array([np.inf, np.inf])
-    return StribeckFit(fc + float(fit.x[0]), float(fit.x[1]), float(se[0]), float(se[1]), math.sqrt(sigma2) * 1e-3)
+    rms, se = _fit_errors(fit)
+    return StribeckFit(fc + float(fit.x[0]), float(fit.x[1]), float(se[0]), float(se[1]), rms * 1e-3)

@@ -400,4 +400,8 @@ def has_stored_plans(suite: str, seed: int, size: str = "full") -> bool:
     """Whether the store holds the limit of ``suite`` at ``seed`` and ``size``."""
     from .benchmark import SUITE_VERSION
 
-    return stored_plans(plans_key(suite, seed, size, SUITE_VERSION)) is not None
+    if not PLANS_FILE.exists():
+        return False
+    key = plans_key(suite, seed, size, SUITE_VERSION)
+    with np.load(PLANS_FILE) as z:  # the names only: no array is read
+        return f"{key}|names" in z.files

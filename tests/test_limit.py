@@ -11,7 +11,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from baselines.limit import recorded_figures
+from baselines.limit import figures_of, recorded_figures
 from presliding_env import layout as L
 from presliding_env.benchmark import (
     LIMIT,
@@ -97,11 +97,6 @@ def test_normalised_scores():
     assert not add_normalised_scores(rows[:1])
 
 
-def _figures(summary_row):
-    return {k: summary_row[k] for k in ("moves", "fraction_settled", "median_settling_time_s", "p90_settling_time_s",
-                                        "median_overshoot_mm", "rule_breaks")}  # fmt: skip
-
-
 @pytest.mark.parametrize("suite", ["paper", "settle", "robust", "duty"])
 def test_the_stored_plans_still_give_the_recorded_limit(suite):
     """Replayed on today's simulator, the stored plans of every suite (seed 0) settle every
@@ -112,7 +107,7 @@ def test_the_stored_plans_still_give_the_recorded_limit(suite):
     assert recorded is not None, f"no recorded limit figures for suite {suite}"
     row = summarize(evaluate(LIMIT, suite))[0]
     assert row["privileged"] and row["fraction_settled"] == 1.0 and row["rule_breaks"] == 0
-    got = _figures(row)
+    got = figures_of(row)
     assert got == pytest.approx(recorded, rel=0, abs=1e-12), (
         f"the limit of {suite} moved: {got} vs recorded {recorded}; re-plan with python -m baselines limit --write"
     )
