@@ -225,7 +225,8 @@ def _check_range(key: str, value: Any) -> None:
 
 def _check_int(key: str, value: Any) -> None:
     lo, hi = INT_RANGES.get(key, (0, 10**9))
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or value != int(value) or not lo <= value <= hi:
+    bad_type = isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value)
+    if bad_type or value != int(value) or not lo <= value <= hi:
         raise ConfigError(f"hyperparameter {key}={value!r} must be an integer in [{lo}, {hi:.0e}]")
 
 

@@ -94,14 +94,18 @@ class AxisParams:
         tried, ``tests/test_energy.py``)."""
         omega = math.sqrt(self.screw_stiffness_nm_mm * (1.0 / self.motor_inertia + 1.0 / self.table_inertia))
         h = self.control_period_s / self.substeps
-        if omega * h > MAX_NUT_OMEGA_H:
-            need = math.ceil(omega * self.control_period_s / MAX_NUT_OMEGA_H)
+        if not omega * h <= MAX_NUT_OMEGA_H:  # also an infinite ω (a vanishing inertia)
+            fix = self._substeps_hint(omega, MAX_NUT_OMEGA_H)
             raise ValueError(
                 f"AxisParams: the nut mode ω = sqrt(screw_stiffness_nm_mm·(1/motor_inertia + 1/table_inertia)) = "
                 f"{omega:.3g} rad/s is too fast for substeps={self.substeps} (ω·h = {omega * h:.3g}; allowed ≤ "
-                f"{MAX_NUT_OMEGA_H:g}, where the integrator stays passive); use substeps ≥ {need}, "
-                "a softer screw or more inertia"
+                f"{MAX_NUT_OMEGA_H:g}, where the integrator stays passive); {fix}a softer screw or more inertia"
             )
+
+    def _substeps_hint(self, omega: float, max_omega_h: float) -> str:
+        """ "use substeps ≥ N, " where a sub-step count (at most the allowed 10000) resolves ω, else "use "."""
+        need = omega * self.control_period_s / max_omega_h
+        return f"use substeps ≥ {math.ceil(need)}, " if need <= 10000 else "use "
 
     def _check_bearing_mode_resolved(self) -> None:
         """The sub-step must resolve the bearings' presliding spring: ω_b·h ≤ MAX_BEARING_OMEGA_H,
@@ -112,10 +116,9 @@ class AxisParams:
         m = self.motor_inertia + (self.table_inertia if self.kind == "rigid" else 0.0)
         omega = math.sqrt(self.bearing_stiffness / m)
         h = self.control_period_s / self.substeps
-        if omega * h > MAX_BEARING_OMEGA_H:
-            need = math.ceil(omega * self.control_period_s / MAX_BEARING_OMEGA_H)
+        if not omega * h <= MAX_BEARING_OMEGA_H:  # also an infinite ω (a vanishing inertia)
             held = "motor_inertia + table_inertia" if self.kind == "rigid" else "motor_inertia"
-            fix = f"use substeps ≥ {need}, " if need <= 10000 else "use "
+            fix = self._substeps_hint(omega, MAX_BEARING_OMEGA_H)
             raise ValueError(
                 f"AxisParams: the bearings' presliding mode ω = sqrt(bearing_stiffness/({held})) = {omega:.3g} rad/s "
                 f"is too fast for substeps={self.substeps} (ω·h = {omega * h:.3g}; allowed ≤ {MAX_BEARING_OMEGA_H:g}); "

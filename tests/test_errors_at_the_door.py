@@ -104,3 +104,23 @@ def test_library_errors_name_the_users_parameter(call, match):
 def test_unknown_env_kwarg_is_an_error():
     with pytest.raises(TypeError, match="bogus"):
         gym.make("PreslidingAxis-v0", bogus=1)
+
+
+@pytest.mark.parametrize(
+    "fields",
+    [{"motor_inertia": 2.225073858507e-311}, {"kind": "rigid", "motor_inertia": 1e-320, "table_inertia": 1e-320}],
+)
+def test_a_vanishing_inertia_is_refused_with_the_mode_it_cannot_resolve(fields):
+    """An inertia so small that the nut's or the bearings' mode is infinitely fast (found by
+    hypothesis): a ValueError naming the mode and the fix, not an OverflowError."""
+    import presliding_env as pe
+
+    with pytest.raises(ValueError, match=r"mode ω = .* = inf rad/s .* use a softer"):
+        pe.AxisParams(**fields)
+
+
+def test_an_infinite_integer_hyperparameter_is_a_config_error():
+    from agents.config import ConfigError, _check_int
+
+    with pytest.raises(ConfigError, match=r"n_steps=inf must be an integer"):
+        _check_int("n_steps", float("inf"))
