@@ -64,7 +64,7 @@ class AxisParams:
     )  # fmt: skip
     max_speed_mm_s: float = param(1480.0, "velocity reference limit", "mm/s", low=0, high=1e5, low_open=True)
     control_period_s: float = param(5e-4, "sampling time", "s", low=1e-5, high=0.1)
-    substeps: int = param(8, "plant sub-steps per control period", low=1, high=10000)
+    substeps: int = param(16, "plant sub-steps per control period", low=1, high=10000)
     contact_refine: int = param(
         8, "two-mass: sub-step split after a nut contact change (impacts); 1 = off",
         low=1, high=64,

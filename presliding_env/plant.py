@@ -16,18 +16,22 @@ linearly implicit midpoint step.  One 2×2 linear solve gives the mean velocitie
 v̄ = (v + v⁺)/2 with the nut spring and damper taken at the step's midpoint and the friction
 linearized by its model as F ≈ a + b·v̄ half way through the step (``tangent(…, h/2)``);
 both masses then move by h·v̄, v⁺ = 2v̄ − v, and every friction state is updated exactly for
-its displacement.  Second order on the nut and masses (no numerical damping of the nut
-mode), A-stable for stiff presliding, stiff contact and regularized Coulomb friction.  A
-step whose own path δ(τ) = δ + τ·(v̄m − v̄t) crosses a gap edge is split there and the
-remainder is solved with the new contact state; so is a step inside an overlap whose contact
-force crosses zero (the screw and nut separating faster than the spring relaxes: the contact
-lets go before the geometric overlap closes).
+its displacement.  In contact, the relative coordinate δ = x_m − x_t takes a stretched step
+ρ·h, ρ = tan(ω·h/2)/(ω·h/2) (:func:`nut_mode_stretch`), which maps the undamped nut mode
+exactly from step end to step end: the plain midpoint rule rings it 0.2 % slow at the
+default step, and that phase error, built up through every torque switch of the loop, was
+the largest error left on approaches out of a reversal.  Second order on the nut and masses
+(no numerical damping of the nut mode), A-stable for stiff presliding, stiff contact and
+regularized Coulomb friction.  A step whose own path δ(τ) = δ + τ·(v̄m − v̄t) crosses a gap
+edge is split there and the remainder is solved with the new contact state; so is a step
+inside an overlap whose contact force crosses zero (the screw and nut separating faster than
+the spring relaxes: the contact lets go before the geometric overlap closes).
 
 Nut impacts: a sub-step that would cross a gap edge, and every sub-step for
 ``REFINE_WINDOW_S`` (20 ms) after a contact change, is run as ``contact_refine`` shorter
 steps.  The bounces that follow an impact ring the 809 Hz nut mode in short contacts;
-resolving them at h/4 takes the error on 3–120 mm closed-loop moves from 0.8–1.1 µm to
-≤ 0.04 µm with friction (``docs/physics.md``) while cruise and holds keep the coarse step.
+resolving them at h/8 takes the error on 3–120 mm closed-loop moves from 0.1–0.2 µm to
+≤ 0.01 µm with friction (``docs/physics.md``) while cruise and holds keep the coarse step.
 
 End stops: the table is stopped inelastically at ``stroke_min_mm``/``stroke_max_mm`` (position
 clamped, velocity into the stop zeroed) and ``state[END_STOP]`` is set.
@@ -37,6 +41,7 @@ from __future__ import annotations
 
 import math
 
+from . import detmath
 from . import layout as L
 from ._jit import kernel
 from .friction.dahl import dahl_slope, dahl_update
@@ -44,6 +49,7 @@ from .friction.dispatch import friction_advance, friction_tangent
 from .friction.stribeck import sign
 from .friction_map import friction_scale
 
+NUT_STRETCH_MAX_THETA = 0.25 * math.pi  # beyond ω·h = π/2 the nut mode is not resolved; ρ stays at 4/π
 REFINE_WINDOW_S = 20e-3  # refine while the nut rings after a contact change (5 decay times 1/(ζω)) [s]
 
 
@@ -147,23 +153,49 @@ def nut_force(delta: float, dv: float, k: float, c: float, half_gap: float) -> f
 
 
 @kernel
+def nut_mode_stretch(p, h: float) -> float:
+    """ρ = tan(θ)/θ, θ = ω·h/2, with ω = √(k/μ) the nut mode of the masses in contact.
+
+    The implicit midpoint rule turns an oscillator of frequency ω into one of frequency
+    (2/h)·atan(ω·h/2): 0.2 % slow at the default 16 sub-steps, a phase error that grows through
+    every ringing of the nut.  Stepping the relative coordinate by ρ·h (and the centre of
+    mass by h) maps the undamped nut mode exactly from step end to step end, while the slow
+    dynamics and statics keep their values (ρ → 1 as ω·h → 0).  A nut too stiff for the
+    sub-step (ω·h > π/2, fewer than four steps per oscillation) keeps ρ = 4/π: any ρ > 0 is
+    A-stable, but an unresolved mode has no frequency to match.
+    """
+    mm, mt, k = p[L.M_MOTOR], p[L.M_TABLE], p[L.K_SCREW]
+    theta = min(0.5 * h * math.sqrt(k * (mm + mt) / (mm * mt)), NUT_STRETCH_MAX_THETA)
+    if theta < 1e-4:
+        return 1.0
+    return detmath.tan_reduced(theta) / theta
+
+
+@kernel
 def _two_mass_midpoint(s, p, u: float, h: float, side: float):
     """Solve one implicit-midpoint step of length h for the mean velocities (vm̄, vt̄).
 
     ``side`` is the nut contact during the step (+1 / −1 on the upper / lower gap edge,
-    0 free in the gap).
+    0 free in the gap).  In contact the relative coordinate δ = x_m − x_t is stepped by ρ·h
+    (:func:`nut_mode_stretch`): its inertia μ = m_m·m_t/(m_m + m_t) enters as μ/ρ and the
+    spring's midpoint increment as k·ρ·h/2.  Returns the mean velocities (vm̄, vt̄) and the
+    mean velocities that move the positions (they differ by (ρ − 1)·w̄ split by the mass
+    ratio, w̄ = vm̄ − vt̄).
     """
     mm, mt = p[L.M_MOTOR], p[L.M_TABLE]
     k, c, half = p[L.K_SCREW], p[L.C_SCREW], 0.5 * p[L.BACKLASH]
     cm, ct = p[L.VISC_M], p[L.VISC_T]
     vm, vt = s[L.V_M], s[L.V_T]
+    inv_h = 1.0 / h
     if side != 0.0:
+        rho = nut_mode_stretch(p, h)
         spring = k * (s[L.X_M] - s[L.X_T] - side * half)
         f_nut0 = spring + c * (vm - vt)
-        g = 0.5 * k * h + c
+        g = 0.5 * k * rho * h + c
+        extra = 2.0 * inv_h * (1.0 / rho - 1.0) * mm * mt / (mm + mt)  # μ/ρ − μ on the relative mode
     else:
-        spring = f_nut0 = g = 0.0
-    inv_h = 1.0 / h
+        rho = 1.0
+        spring = f_nut0 = g = extra = 0.0
     two_mm, two_mt = 2.0 * mm * inv_h, 2.0 * mt * inv_h
     vt_pred = vt + (f_nut0 - s[L.FRICTION_NM] - ct * vt) / two_mt
     vm_pred = vm + (u - f_nut0 - s[L.FB0] - cm * vm) / two_mm
@@ -171,19 +203,26 @@ def _two_mass_midpoint(s, p, u: float, h: float, side: float):
     sigma = friction_scale(p, s[L.X_T] + 0.5 * h * vt_pred)  # at the step's (predicted) midpoint
     a_t, b_t = sigma * a_t, sigma * b_t
     a_b, b_b = _bearing_tangent(s, p, vm_pred, 0.5 * h)
-    a11 = two_mm + b_b + cm + g
-    a22 = two_mt + b_t + ct + g
-    r1 = two_mm * vm + u - spring - a_b
-    r2 = two_mt * vt + spring - a_t
-    inv_det = 1.0 / (a11 * a22 - g * g)
-    return (r1 * a22 + g * r2) * inv_det, (a11 * r2 + g * r1) * inv_det
+    g_all = g + extra
+    a11 = two_mm + b_b + cm + g_all
+    a22 = two_mt + b_t + ct + g_all
+    w0 = extra * (vm - vt)
+    r1 = two_mm * vm + u - spring - a_b + w0
+    r2 = two_mt * vt + spring - a_t - w0
+    inv_det = 1.0 / (a11 * a22 - g_all * g_all)
+    vm_mid = (r1 * a22 + g_all * r2) * inv_det
+    vt_mid = (a11 * r2 + g_all * r1) * inv_det
+    shift = (rho - 1.0) * (vm_mid - vt_mid) / (mm + mt)
+    return vm_mid, vt_mid, vm_mid + shift * mt, vt_mid - shift * mm
 
 
 @kernel
-def _two_mass_apply(s, p, vm_mid: float, vt_mid: float, h: float) -> None:
-    """Move both masses by h·v̄, set v⁺ = 2v̄ − v and advance the friction states."""
-    dxm = h * vm_mid
-    dxt = h * vt_mid
+def _two_mass_apply(s, p, mids, h: float) -> None:
+    """Move both masses by h times their position velocities, set v⁺ = 2v̄ − v and advance
+    the friction states."""
+    vm_mid, vt_mid, vm_pos, vt_pos = mids
+    dxm = h * vm_pos
+    dxt = h * vt_pos
     s[L.X_M] += dxm
     s[L.X_T] += dxt
     s[L.V_M] = 2.0 * vm_mid - s[L.V_M]
@@ -206,11 +245,10 @@ def _two_mass_substep(s, p, u: float, h: float, coarse: bool) -> bool:
     k, c, half = p[L.K_SCREW], p[L.C_SCREW], 0.5 * p[L.BACKLASH]
     left = h
     side = contact_mode(s[L.X_M] - s[L.X_T], s[L.V_M] - s[L.V_T], k, c, half)
-    vm_mid, vt_mid = _two_mass_midpoint(s, p, u, left, side)
+    mids = _two_mass_midpoint(s, p, u, left, side)
     for _ in range(4):
         delta0, w0 = s[L.X_M] - s[L.X_T], s[L.V_M] - s[L.V_T]
-        w_mid = vm_mid - vt_mid
-        delta1, w1 = delta0 + left * w_mid, 2.0 * w_mid - w0
+        delta1, w1 = delta0 + left * (mids[2] - mids[3]), 2.0 * (mids[0] - mids[1]) - w0
         side1 = contact_mode(delta1, w1, k, c, half)
         if side1 == side:
             break
@@ -229,13 +267,12 @@ def _two_mass_substep(s, p, u: float, h: float, coarse: bool) -> bool:
             break
         if theta > 1e-9:
             tau = theta * left
-            vm_a, vt_a = _two_mass_midpoint(s, p, u, tau, side)
-            _two_mass_apply(s, p, vm_a, vt_a, tau)
+            _two_mass_apply(s, p, _two_mass_midpoint(s, p, u, tau, side), tau)
             left -= tau
         side = new_side
         s[L.REFINE] = math.ceil(REFINE_WINDOW_S * p[L.SUBSTEPS] / p[L.TS])  # coarse sub-steps in the window
-        vm_mid, vt_mid = _two_mass_midpoint(s, p, u, left, side)
-    _two_mass_apply(s, p, vm_mid, vt_mid, left)
+        mids = _two_mass_midpoint(s, p, u, left, side)
+    _two_mass_apply(s, p, mids, left)
     return True
 
 

@@ -49,6 +49,7 @@ def test_log_log10_pow_tanh_sin_accuracy():
     assert _max_ulps(dm.tanh, math.tanh, xs) <= 4
     xs = np.concatenate([RNG.uniform(-7, 7, 10000), RNG.uniform(-3000, 3000, 10000)])
     assert max(abs(dm.sin(float(x)) - math.sin(float(x))) for x in xs) <= 2.3e-16
+    assert _max_ulps(dm.tan_reduced, math.tan, RNG.uniform(-math.pi / 4, math.pi / 4, 5000)) <= 4.0
     assert dm.log(1.0) == 0.0 and dm.log(0.0) == -math.inf and math.isnan(dm.log(-1.0))
     assert dm.pow_nonneg(0.0, 2.0) == 0.0 and dm.pow_nonneg(0.0, 0.0) == 1.0 and dm.pow_nonneg(3.0, 1.0) == 3.0
     assert dm.tanh(0.0) == 0.0 and dm.tanh(30.0) == 1.0 and dm.tanh(-30.0) == -1.0 and math.isnan(dm.tanh(math.nan))

@@ -135,7 +135,7 @@ def test_friction_corners_are_passive(friction, kind, controller):
 
 
 def test_the_corner_that_gained_energy_is_refused_with_the_fix():
-    with pytest.raises(ValueError, match=r"substeps=8 \(ω·h = 280.*substeps ≥ 23"):
+    with pytest.raises(ValueError, match=r"substeps=16 \(ω·h = 140.*substeps ≥ 23"):
         pe.AxisParams(motor_inertia=1e-8, table_inertia=1e-8, screw_stiffness_nm_mm=1e5)
     axis = pe.AxisParams(motor_inertia=1e-8, table_inertia=1e-8, screw_stiffness_nm_mm=1e5, substeps=23)
     assert _excess(axis, pe.TwoSEPParams(), "none") <= 1e-6 + _storable(pe.TwoSEPParams(), axis)

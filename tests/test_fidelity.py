@@ -12,6 +12,7 @@ import presliding_env as pe
 from presliding_env import layout as L
 from presliding_env.friction import hysteresis, twosep
 from presliding_env.loop import closed_loop_step
+from presliding_env.plant import plant_advance
 from presliding_env.references import ProfileBuilder
 from presliding_env.simulate import prepare
 
@@ -32,10 +33,10 @@ VALIDATION = {
     "120mm": lambda: pe.settling_move(120.0, hold_s=0.3),
     "rattle": rattle_profile,
 }
-# measured at the defaults (8 sub-steps, contact_refine 8, a contact that cannot pull):
-# ≤ 0.022 µm for every friction model, 0.17 µm for the frictionless table, which grazes the
-# gap edges (0.2–1.4 µm without the impact refinement)
-BOUND_UM = {"none": 0.25}
+# measured at the defaults (16 sub-steps, contact_refine 8, a contact that cannot pull):
+# ≤ 0.020 µm for every friction model, 0.038 µm for the frictionless table, which grazes the
+# gap edges (0.06–0.8 µm without the impact refinement)
+BOUND_UM = {"none": 0.1}
 
 
 @pytest.mark.parametrize("case", list(VALIDATION))
@@ -58,12 +59,12 @@ def test_the_512_substep_solution_is_converged():
 
 
 def test_impact_refinement_is_what_closes_the_gap():
-    """Without it (contact_refine=1) the 120 mm move is 0.46 µm off (0.022 µm with it)."""
+    """Without it (contact_refine=1) the 120 mm move is 0.17 µm off (0.007 µm with it)."""
     ref = VALIDATION["120mm"]()
     fine = pe.simulate(ref, "p-pi", axis=pe.AxisParams(substeps=512), sensors=UNQUANTIZED).x_table_mm
     plain = pe.simulate(ref, "p-pi", axis=pe.AxisParams(contact_refine=1), sensors=UNQUANTIZED).x_table_mm
     refined = pe.simulate(ref, "p-pi", sensors=UNQUANTIZED).x_table_mm
-    assert np.abs(plain - fine).max() > 0.3e-3 > 10 * np.abs(refined - fine).max()
+    assert np.abs(plain - fine).max() > 0.1e-3 > 10 * np.abs(refined - fine).max()
 
 
 # ---- approach histories ------------------------------------------------------------------
@@ -75,14 +76,19 @@ def approach_history(reversal_mm: float, dwell_s: float, distance_mm: float) -> 
     return b.hold(0.05).move_to(250.0 - distance_mm).hold(0.15).build()
 
 
-HISTORIES = [(r, w, d) for r in (0.05, 0.5, 5.0) for w in (0.0, 0.05) for d in (1.0, 3.0)]
+# reversal [mm], dwell [s], move [mm]: the worst cases of the 72-history scan of
+# docs/physics.md for each model, and the corners of the scanned ranges
+HISTORIES = [
+    (0.005, 0.2, 3.0), (0.05, 0.05, 3.0), (0.5, 0.0, 1.0), (5.0, 0.0, 3.0), (5.0, 0.05, 20.0),
+    (5.0, 0.2, 0.01), (0.5, 0.05, 1.0), (0.5, 0.2, 3.0), (0.05, 0.0, 0.1), (0.005, 0.0, 200.0),
+    (5.0, 0.2, 200.0), (0.5, 0.05, 20.0),
+]  # fmt: skip
 
 
 @pytest.mark.parametrize("model", pe.FRICTION_MODELS)
 def test_default_accuracy_over_approach_histories(model):
-    """Reversals of 0.05–5 mm, dwells 0–50 ms, then 1–3 mm moves, against 256 sub-steps: within
-    1 µm (measured ≤ 0.83 µm over the 72 histories of docs/physics.md, all models; the worst
-    cases are the nut mode ringing while the motor accelerates out of a reversal)."""
+    """Reversals of 5 µm–5 mm, dwells 0–200 ms, then 0.01–200 mm moves, against 256 sub-steps:
+    within 0.1 µm (measured ≤ 0.084 µm over the 72 histories of docs/physics.md, all models)."""
     worst = 0.0
     for r, w, d in HISTORIES:
         ref = approach_history(r, w, d)
@@ -90,7 +96,28 @@ def test_default_accuracy_over_approach_histories(model):
         coarse = pe.simulate(ref, "p-pi", friction=model, sensors=UNQUANTIZED)
         err = max(np.abs(coarse.x_motor_mm - fine.x_motor_mm).max(), np.abs(coarse.x_table_mm - fine.x_table_mm).max())
         worst = max(worst, err)
-    assert worst < 1e-3
+    assert worst < 0.1e-3
+
+
+def test_the_nut_mode_rings_at_its_exact_frequency():
+    """Undamped masses on a preloaded nut, released from a 1 µm deflection: the stretched
+    midpoint step (plant.nut_mode_stretch) keeps the 809 Hz mode's phase exact over 100 ms
+    (81 cycles); the plain midpoint rule would lag it by (ω·h)²/12 per radian, 1.1 rad here."""
+    axis = pe.AxisParams(
+        backlash_mm=0.0, screw_damping=0.0, table_viscous=0.0, motor_viscous=0.0, bearing_friction_nm=0.0
+    )
+    s, p = prepare(pe.settling_move(1.0, hold_s=0.1), "none", axis, "none", UNQUANTIZED)
+    mm, mt, k = axis.motor_inertia, axis.table_inertia, axis.screw_stiffness_nm_mm
+    omega = math.sqrt(k * (mm + mt) / (mm * mt))
+    centre = (mm * s[L.X_M] + mt * s[L.X_T]) / (mm + mt)
+    s[L.X_M], s[L.X_T] = centre + 1e-3 * mt / (mm + mt), centre - 1e-3 * mm / (mm + mt)
+    delta = []
+    for _ in range(200):
+        plant_advance(s, p, 0.0)
+        delta.append(s[L.X_M] - s[L.X_T])
+    t = axis.control_period_s * np.arange(1, 201)
+    assert np.abs(np.array(delta) - 1e-3 * np.cos(omega * t)).max() < 1e-9  # mm: 1 nm of a 1 µm ring
+    assert (mm * s[L.X_M] + mt * s[L.X_T]) / (mm + mt) == pytest.approx(centre, abs=1e-9)
 
 
 # ---- the nut contact cannot pull ---------------------------------------------------------
