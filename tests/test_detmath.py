@@ -6,6 +6,7 @@ import math
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -63,12 +64,12 @@ OTHER_CPU = {"GLIBC_TUNABLES": "glibc.cpu.hwcaps=-AVX2,-FMA,-AVX512F,-FMA4", "NU
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="glibc tunables")
 def test_physics_is_bit_identical_with_another_cpus_code_paths():
     """The reference controllers' digests of every reduced suite, computed with glibc's
-    non-FMA libm variants and numba's generic-CPU code, equal this process's: nothing in the
-    kernels depends on the instruction set (with the C library's exp/tanh/sin they did not)."""
-    from presliding_env.fingerprint import reference_digests
-
+    non-FMA libm variants and numba's generic-CPU code, equal the recorded ones, which
+    ``tests/test_zoo_drift.py`` holds this process to: nothing in the kernels depends on the
+    instruction set (with the C library's exp/tanh/sin they did not)."""
     code = "import json; from presliding_env.fingerprint import reference_digests as d; print(json.dumps(d()))"
     env = {**os.environ, **OTHER_CPU}
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stderr[-2000:]
-    assert json.loads(out.stdout.strip().splitlines()[-1]) == reference_digests()
+    recorded = json.loads((Path(__file__).parent / "data" / "reference_digests.json").read_text())
+    assert json.loads(out.stdout.strip().splitlines()[-1]) == recorded

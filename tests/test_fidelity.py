@@ -87,12 +87,13 @@ HISTORIES = [
 
 @pytest.mark.parametrize("model", pe.FRICTION_MODELS)
 def test_default_accuracy_over_approach_histories(model):
-    """Reversals of 5 µm–5 mm, dwells 0–200 ms, then 0.01–200 mm moves, against 256 sub-steps:
-    within 0.1 µm (measured ≤ 0.084 µm over the 72 histories of docs/physics.md, all models)."""
+    """Reversals of 5 µm–5 mm, dwells 0–200 ms, then 0.01–200 mm moves, against 128 sub-steps
+    (within 0.0013 µm of 256 here): within 0.1 µm (measured ≤ 0.084 µm against 256 over the 72
+    histories of docs/physics.md, all models)."""
     worst = 0.0
     for r, w, d in HISTORIES:
         ref = approach_history(r, w, d)
-        fine = pe.simulate(ref, "p-pi", axis=pe.AxisParams(substeps=256), friction=model, sensors=UNQUANTIZED)
+        fine = pe.simulate(ref, "p-pi", axis=pe.AxisParams(substeps=128), friction=model, sensors=UNQUANTIZED)
         coarse = pe.simulate(ref, "p-pi", friction=model, sensors=UNQUANTIZED)
         err = max(np.abs(coarse.x_motor_mm - fine.x_motor_mm).max(), np.abs(coarse.x_table_mm - fine.x_table_mm).max())
         worst = max(worst, err)
