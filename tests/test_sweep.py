@@ -14,6 +14,9 @@ import pytest
 pytest.importorskip("ray.tune")
 pytest.importorskip("optuna")
 pytest.importorskip("stable_baselines3")
+# one worker runs these one after the other: each starts a local Ray cluster on every core, and
+# two side by side took 100 s instead of 45
+pytestmark = pytest.mark.xdist_group("ray")
 
 ROOT = Path(__file__).resolve().parents[1]
 ENV = {**os.environ, "PYTHONPATH": str(ROOT)}
