@@ -201,3 +201,28 @@ def test_the_benchmark_cli_runs_the_two_dof_baselines():
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr[-1000:]
     assert "p-pi-2dof " in r.stdout and "p-pi-fffo-ag-2dof" in r.stdout
+
+
+def test_one_period_of_delay_makes_the_approach_gain_rattle_the_motor_across_the_backlash():
+    """The mechanism docs/agents.md ("Hunting on the delayed plants") reports: on a delayed
+    `robust` plant of the training draw (seed 1000) P-PI-FFFO-AG keeps swinging its torque at
+    500-700 Hz with the motor crossing the whole nut gap; the same plant without the delay
+    settles quietly, and so does P-PI-FFFO with half the velocity gain on the delayed plant."""
+    from dataclasses import replace
+
+    from presliding_env.control import make_controller
+    from presliding_env.simulate import simulate_batch
+
+    sc = next(s for s in make_suite("robust", 1000, size="reduced") if s.sensors.delay_steps == 1)
+
+    def tail(spec, sensors):
+        tr = simulate_batch([sc.reference], make_controller(spec), [sc.axis], [sc.friction], [sensors], seed=1000)[0]
+        u, rel = tr.torque_nm[-400:], (tr.x_table_mm - tr.x_motor_mm)[-400:]
+        freq = np.fft.rfftfreq(len(u), sc.axis.control_period_s)[np.abs(np.fft.rfft(u - u.mean())).argmax()]
+        return u.std(), freq, np.ptp(rel)
+
+    std, freq, span = tail("p-pi-fffo-ag", sc.sensors)
+    assert std > 0.2 and 450.0 <= freq <= 700.0, (std, freq)  # measured 0.33 Nm at 565 Hz
+    assert span > sc.axis.backlash_mm, (span, sc.axis.backlash_mm)  # 26.5 µm across an 11.6 µm gap
+    assert tail("p-pi-fffo-ag", replace(sc.sensors, delay_steps=0))[0] < 0.05  # 0.019 Nm
+    assert tail({"controller": "p-pi-fffo", "kp": 0.005}, sc.sensors)[0] < 0.05  # 0.009 Nm
