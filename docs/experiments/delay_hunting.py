@@ -9,7 +9,8 @@ the same seed for the speed a setting costs. Per setting it prints: stops settle
 with the delay; on the delayed stops the median / p90 settling time, how many still hunt
 (torque standard deviation above 0.05 Nm over the last 200 ms of the stop's window), the
 median tail torque swing and its dominant frequency; and the `settle` median / p90 and median
-overshoot. Public API only; about a minute on two cores.
+overshoot. Then the settings that hunt least on the delayed stops of the training draws
+1000-1002. Public API only; about a minute on two cores.
 """
 
 from __future__ import annotations
@@ -57,12 +58,57 @@ SETTINGS: list[tuple[str, dict]] = [
     ),  # fmt: skip
 ]
 
+DELAY_SAFE: list[tuple[str, dict]] = [
+    ("P-PI", {"controller": "p-pi"}),
+    ("P-PI-FFFO", {"controller": "p-pi-fffo"}),
+    ("FFFO, residual filter 50 ms", {"controller": "p-pi-fffo", "residual_filter_s": 0.05}),
+    ("FFFO, residual filter 100 ms", {"controller": "p-pi-fffo", "residual_filter_s": 0.1}),
+    ("FFFO, residual filter 50 ms, kp 0.008", {"controller": "p-pi-fffo", "residual_filter_s": 0.05, "kp": 0.008}),
+    ("FFFO, residual filter 50 ms, kp 0.008, P 70",
+     {"controller": "p-pi-fffo", "residual_filter_s": 0.05, "kp": 0.008, "p": 70.0}),
+    ("P-PI-2DOF", {"controller": "p-pi-2dof"}),
+    ("FFFO-2DOF, residual filter 50 ms, kp 0.008, P 70",
+     {"controller": "p-pi-fffo-2dof", "residual_filter_s": 0.05, "kp": 0.008, "p": 70.0}),
+]  # fmt: skip
 
-def _summary(name, scenarios, trs) -> dict:
+
+def _records(name, scenarios, trs, seed: int = TRAIN_SEED) -> list[dict]:
     records = []
     for sc, tr in zip(scenarios, trs, strict=True):
-        records += _records_from_trajectory(name, sc, TRAIN_SEED, tr)
-    return summarize(records)[0]
+        records += _records_from_trajectory(name, sc, seed, tr)
+    return records
+
+
+def _summary(name, scenarios, trs) -> dict:
+    return summarize(_records(name, scenarios, trs))[0]
+
+
+def _run(spec, scenarios, seed: int = TRAIN_SEED):
+    return simulate_batch(
+        [sc.reference for sc in scenarios], make_controller(spec), [sc.axis for sc in scenarios],
+        [sc.friction for sc in scenarios], [sc.sensors for sc in scenarios], seed=seed,
+    )  # fmt: skip
+
+
+def delay_safe_table() -> None:
+    """The settings that hunt least, on the delayed stops of three training draws."""
+    seeds = (1000, 1001, 1002)
+    delayed = {sd: [sc for sc in make_suite("robust", sd) if sc.sensors.delay_steps == 1] for sd in seeds}
+    n = sum(len(v) for v in delayed.values())
+    print(f"\ndelayed robust stops of seeds {seeds[0]}-{seeds[-1]}: {n}\n")
+    print("| setting | settled | median / p90 ms | overshoot median / p90 µm |")
+    print("|---|---|---|---|")
+    for label, spec in DELAY_SAFE:
+        records = []
+        for sd, scs in delayed.items():
+            records += _records(label, scs, _run(spec, scs, sd), sd)
+        st = summarize(records)[0]
+        print(
+            f"| {label} | {st['fraction_settled'] * 100:.0f} % "
+            f"| {_ms(st['median_settling_time_s'])} / {_ms(st['p90_settling_time_s'])} "
+            f"| {st['median_overshoot_mm'] * 1e3:.1f} / {st['p90_overshoot_mm'] * 1e3:.1f} |",
+            flush=True,
+        )
 
 
 def _ms(t: float) -> str:
@@ -79,13 +125,9 @@ def main() -> None:
           "| tail frequency Hz | `settle` median / p90 ms, overshoot µm |")  # fmt: skip
     print("|---|---|---|---|---|---|---|---|")
     for label, spec in SETTINGS:
-        ctrl = make_controller(spec)
         out = {}
         for d, scs in groups.items():
-            trs = simulate_batch(
-                [sc.reference for sc in scs], ctrl, [sc.axis for sc in scs], [sc.friction for sc in scs],
-                [sc.sensors for sc in scs], seed=TRAIN_SEED,
-            )  # fmt: skip
+            trs = _run(spec, scs)
             out[d] = (_summary(label, scs, trs), trs)
         s1, trs1 = out[1]
         tails = [tr.torque_nm[-TAIL:] for tr in trs1]
@@ -103,6 +145,7 @@ def main() -> None:
             f"{st['median_overshoot_mm'] * 1e3:.1f} |",
             flush=True,
         )
+    delay_safe_table()
 
 
 if __name__ == "__main__":
