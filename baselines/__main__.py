@@ -164,11 +164,12 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--size", choices=("full", "reduced"), default="full", help="reduced: fewer distances")
     b.add_argument(
         "--by",
-        choices=("controller", "approach", "distance"),
+        choices=("controller", "approach", "distance", "delay"),
         default="controller",
         help="table rows: per controller (default), per controller and approach history "
         "(same / reverse / rest; 'reverse' starts right after a motion reversal, the presliding regime), "
-        "or per controller and |distance| band",
+        "per controller and |distance| band, or per controller and the plant's computation delay "
+        "(robust, duty)",
     )
     b.add_argument("--table", action="store_true", help="also show settling measured at the table (true position)")
     b.add_argument("--max-distance", type=positive_mm, help="score only moves up to this |distance| [mm]")

@@ -310,18 +310,28 @@ def distance_band(record: dict[str, Any]) -> str:
     return "?"
 
 
+def delay_of(record: dict[str, Any]) -> str:
+    """The computation delay of a scored move's plant: "no delay" or "1-period delay" (from the
+    scenario's ``delay=N`` tag, which the mismatched `robust` and `duty` plants carry; every
+    other plant computes without delay)."""
+    tag = next((t for t in str(record.get("scenario", "")).split("/") if t.startswith("delay=")), "delay=0")
+    n = int(tag.split("=", 1)[1])
+    return "no delay" if n == 0 else f"{n}-period delay"
+
+
 def _times(rs: list[dict[str, Any]], key: str) -> np.ndarray:
     return np.array([np.inf if r.get(key) is None else r[key] for r in rs])
 
 
 def summarize(records: list[dict[str, Any]], by: str | None = None) -> list[dict[str, Any]]:
     """Per controller (and per approach history with ``by="approach"``, per |distance| band
-    with ``by="distance"``): moves, fraction settled, median / p90 settling time (unsettled
-    count as +inf), median / p90 / max overshoot, median IAE, and the same settling figures and the median
-    |final error| measured at the table (``table_*``) rather than at the motor encoder."""
-    groupers = {None: None, "approach": approach_of, "distance": distance_band}
+    with ``by="distance"``, per computation delay of the plant with ``by="delay"``): moves,
+    fraction settled, median / p90 settling time (unsettled count as +inf), median / p90 / max
+    overshoot, median IAE, and the same settling figures and the median |final error| measured
+    at the table (``table_*``) rather than at the motor encoder."""
+    groupers = {None: None, "approach": approach_of, "distance": distance_band, "delay": delay_of}
     if by not in groupers:
-        raise ValueError(f"by={by!r} is unknown; choose None, 'approach' or 'distance'")
+        raise ValueError(f"by={by!r} is unknown; choose None, 'approach', 'distance' or 'delay'")
     key_of = groupers[by]
     required = ("controller", "settling_time_s", "overshoot_mm", "iae_mm_s", "distance_mm")
     for i, r in enumerate(records):
@@ -337,7 +347,11 @@ def summarize(records: list[dict[str, Any]], by: str | None = None) -> list[dict
             present = {distance_band(r) for r in mine}
             groups = [g for g in (distance_band({"distance_mm": lo}) for lo, _ in DISTANCE_BANDS) if g in present]
         else:
-            groups = list(dict.fromkeys(key_of(r) for r in mine))
+            groups = (
+                sorted(dict.fromkeys(key_of(r) for r in mine), key=lambda g: (g != "no delay", g))
+                if by == "delay"
+                else list(dict.fromkeys(key_of(r) for r in mine))
+            )
         for g in groups:
             rs = [r for r in mine if key_of is None or key_of(r) == g]
             ts = _times(rs, "settling_time_s")

@@ -104,6 +104,17 @@ def test_summarize_by_approach_partitions_the_moves():
         summarize(rec, by="speed")
 
 
+def test_summarize_by_delay_splits_the_plants_by_their_drawn_computation_delay():
+    scenarios = make_suite("robust", 0, "reduced")
+    rec = evaluate("p-pi", scenarios)
+    rows = summarize(rec, by="delay")
+    assert [x["group"] for x in rows] == ["no delay", "1-period delay"]
+    delayed = sum(sc.sensors.delay_steps == 1 for sc in scenarios)
+    assert 0 < delayed < len(scenarios)
+    assert [x["moves"] for x in rows] == [len(scenarios) - delayed, delayed]
+    assert {x["group"] for x in summarize(evaluate("p-pi", "settle", size="reduced"), by="delay")} == {"no delay"}
+
+
 def test_without_friction_all_three_settle_alike():
     """Seed Sect. 2: the creep is friction's doing — without it the loops behave alike."""
     from dataclasses import replace
