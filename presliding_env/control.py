@@ -8,6 +8,9 @@ environments and the thin Python wrappers below call.  Discrete forms (Ts = cont
     u     = sat_umax(u_PI + F̂ + u_AG + Δu)                    (F̂ only with the FFFO)
     u_AG  = sat_ag(kv_ag·(c_ag·e − v̂))  while x_ref holds, else 0   (approach gain, off by default)
 
+With the 2-DOF trajectory on, x_ref is the trajectory's position (:func:`trajectory_step`);
+with its one-sided landing on, u_AG also acts while the trajectory's short target closes in.
+
 Anti-windup (on by default): an integrator does not integrate while the torque (or, for the
 outer one, the velocity reference) is saturated and its input pushes further into the limit.
 The PI-PI outer integrator integrates only while the reference holds (x_ref unchanged from
@@ -76,11 +79,32 @@ def trajectory_step(s, p, x_ref: float):
     and the axis' speed limit.  It never passes a reference that moves away from it or
     holds (a step that would is shortened to land on it; that one step may exceed A by a few
     per cent), starts where the reference starts, and lands on a holding reference exactly.
+
+    One-sided landing (``LD_MM`` > 0): the trajectory aims ``LD_MM`` short of the reference,
+    on the side it comes from (the direction of the reference's last motion); once it has
+    stopped there, the offset decays with time constant ``LD_TAU``, so the axis enters the
+    band before reaching the target and closes the last microns slowly instead of braking
+    onto the target at full deceleration.
     """
     a_max, ts = p[L.TG_ACCEL], p[L.TS]
     if s[L.TG_READY] == 0.0:
         s[L.TG_R], s[L.TG_W], s[L.TG_READY] = x_ref, 0.0, 1.0
+        s[L.LD_XREF], s[L.LD_OFFSET], s[L.LD_CREEP] = x_ref, 0.0, 1.0
     r, w = s[L.TG_R], s[L.TG_W]
+    if p[L.LD_MM] > 0.0:
+        if x_ref != s[L.LD_XREF]:  # the reference moves: aim short again, on the side it comes from
+            s[L.LD_DIR] = 1.0 if x_ref > s[L.LD_XREF] else -1.0
+            s[L.LD_OFFSET] = p[L.LD_MM]
+            s[L.LD_CREEP] = 0.0
+        s[L.LD_XREF] = x_ref
+        aim = x_ref - s[L.LD_DIR] * s[L.LD_OFFSET]
+        if s[L.LD_CREEP] == 0.0 and w == 0.0 and abs(aim - r) < 1e-9:
+            s[L.LD_CREEP] = 1.0
+        if s[L.LD_CREEP] != 0.0:
+            tau = p[L.LD_TAU]
+            s[L.LD_OFFSET] *= tau / (tau + ts)
+            aim = x_ref - s[L.LD_DIR] * s[L.LD_OFFSET]
+        x_ref = aim
     d = x_ref - r
     n = math.sqrt(0.25 + 2.0 * abs(d) / (a_max * ts * ts)) - 0.5
     speed = min(a_max * ts * n, abs(d) / ts, p[L.V_MAX])
@@ -133,7 +157,8 @@ def controller_step(s, p, x_ref: float, u_residual: float) -> float:
         if two_dof:
             u_base += u_ff
         kv_ag = p[L.AG_KV]
-        if kv_ag > 0.0 and x_ref == s[L.X_REF_PREV]:
+        landing = two_dof and p[L.LD_MM] > 0.0 and s[L.LD_CREEP] != 0.0  # the short target creeps in
+        if kv_ag > 0.0 and (x_ref == s[L.X_REF_PREV] or landing):
             lim = p[L.AG_LIMIT]
             u_base += min(lim, max(-lim, kv_ag * (p[L.AG_C] * e - s[L.V_MEAS])))
     s[L.U_BASE] = u_base
@@ -193,9 +218,19 @@ class Controller:
                               low=0, high=1)  # fmt: skip
     ff_viscous: float = param(0.0, "... + viscous × trajectory velocity", "Nm·s/mm", low=0, high=1)
     ff_coulomb_nm: float = param(0.0, "... + Coulomb level × tanh(velocity / 1 mm/s)", "Nm", low=0, high=1.9)
+    landing_offset_mm: float = param(
+        0.0, "2-DOF: the trajectory stops this far short of a holding reference (0: on it)", "mm", low=0, high=1
+    )
+    landing_tau_s: float = param(0.01, "... then closes that offset with this time constant", "s", low=0, high=1,
+                                 low_open=True)  # fmt: skip
 
     def __post_init__(self) -> None:
         validate_fields(self)
+        if self.landing_offset_mm > 0.0 and self.trajectory_accel_mm_s2 <= 0.0:
+            raise ValueError(
+                f"{type(self).__name__}.landing_offset_mm={self.landing_offset_mm!r} needs the 2-DOF trajectory "
+                "(trajectory_accel_mm_s2 > 0); it shortens the trajectory's target"
+            )
 
     @property
     def outer_integral_gain(self) -> float:
@@ -387,11 +422,13 @@ class PPIFFFOAG(PPIFFFO):
 TWO_DOF_TORQUE_SHARE = 0.4
 
 
-def two_dof_accel(axis: AxisParams | None = None, coulomb_nm: float = 0.05) -> float:
+def two_dof_accel(
+    axis: AxisParams | None = None, coulomb_nm: float = 0.05, share: float = TWO_DOF_TORQUE_SHARE
+) -> float:
     """The trajectory's acceleration limit from the nominal model [mm/s²]:
-    0.4·(torque limit − Fc)/inertia (23,900 mm/s² on the default axis)."""
+    share·(torque limit − Fc)/inertia (share 0.4: 23,900 mm/s² on the default axis)."""
     axis = axis or AxisParams()
-    return TWO_DOF_TORQUE_SHARE * (axis.torque_limit_nm - coulomb_nm) / axis.total_inertia
+    return share * (axis.torque_limit_nm - coulomb_nm) / axis.total_inertia
 
 
 @dataclass(frozen=True)
@@ -406,6 +443,31 @@ class PPI2DOF(PPI):
     ff_inertia: float = field(default_factory=lambda: AxisParams().total_inertia)
     ff_viscous: float = field(default_factory=lambda: AxisParams().total_viscous)
     ff_coulomb_nm: float = field(default_factory=lambda: _default_nominal().fc_nm)
+
+
+# P-PI-AG-2DOF: of the shares 0.5-0.6 × landing offsets 6-9 µm × time constants 10-20 ms
+# (docs/experiments/landing_scan.py, reduced suites of seeds 1000-1002, never seed 0), the
+# fastest `settle` (median + p90) whose median overshoot on `settle`, `duty` and `paper` stays
+# within the P-PI-FFFO's + 1 µm.
+PPI_AG_2DOF_SHARE = 0.5
+
+
+@dataclass(frozen=True)
+class PPIAG2DOF(PPI2DOF):
+    """P-PI-2DOF with the approach gain of :class:`PPIFFFOAG` and a one-sided landing: the
+    trajectory stops ``landing_offset_mm`` short of a holding reference, on the side it
+    comes from, then closes the offset with time constant ``landing_tau_s`` while the
+    approach gain pulls the axis the last microns.  Without the FFFO (on the 2-DOF
+    trajectory its residual chatters at high torque; the Coulomb feed-forward carries the
+    sliding friction).  Share and landing chosen on training draws (docs/benchmark.md,
+    "One-sided landing")."""
+
+    name: ClassVar[str] = "p-pi-ag-2dof"
+    approach_kv: float = 0.0175
+    approach_c: float = 400.0
+    trajectory_accel_mm_s2: float = field(default_factory=lambda: two_dof_accel(share=PPI_AG_2DOF_SHARE))
+    landing_offset_mm: float = 0.009
+    landing_tau_s: float = 0.01
 
 
 @dataclass(frozen=True)
@@ -430,7 +492,7 @@ class PPIFFFOAG2DOF(PPIFFFOAG):
 
 
 CONTROLLERS: dict[str, type[Controller]] = {
-    c.name: c for c in (PPI, PIPI, PPIFFFO, PPIFFFOAG, PPI2DOF, PPIFFFO2DOF, PPIFFFOAG2DOF, NoController)
+    c.name: c for c in (PPI, PIPI, PPIFFFO, PPIFFFOAG, PPI2DOF, PPIAG2DOF, PPIFFFO2DOF, PPIFFFOAG2DOF, NoController)
 }
 
 

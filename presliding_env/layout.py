@@ -46,12 +46,16 @@ U_BASE, INT_V, INT_X, V_CMD, SATURATED, X_REF_PREV = STATE.block(
     "SATURATED",  # 1.0 if the last command was clipped to the torque limit
     "X_REF_PREV",  # position reference of the previous period [mm] (the trajectory's, 2-DOF)
 )
-TG_R, TG_W, TG_A, TG_READY = STATE.block(
+TG_R, TG_W, TG_A, TG_READY, LD_XREF, LD_DIR, LD_OFFSET, LD_CREEP = STATE.block(
     "trajectory",  # 2-DOF: the acceleration-limited trajectory the loop tracks (control.trajectory_step)
     "TG_R",  # its position [mm]
     "TG_W",  # its velocity [mm/s]
     "TG_A",  # its acceleration over the last period [mm/s^2]
     "TG_READY",  # 1.0 once started at the reference
+    "LD_XREF",  # landing: the reference of the previous period [mm]
+    "LD_DIR",  # direction of the reference's last motion (+1 / -1)
+    "LD_OFFSET",  # how far short of a holding reference the trajectory aims now [mm]
+    "LD_CREEP",  # 1.0 once the trajectory has reached its short target (the offset then decays)
 )
 # FFFO: observer copy driven by the P-loop output, and nominal model driven by the encoder;
 # each 2SEP copy keeps its presliding memory (friction.twosep: z1, direction, travel, stack)
@@ -102,12 +106,14 @@ CTRL, KP, KI, PGAIN, IGAIN, ANTIWINDUP, AG_KV, AG_C, AG_LIMIT = PARAMS.block(
     ("AG_C", "approach_c"),  # its velocity command per mm of error [1/s]
     ("AG_LIMIT", "approach_limit_nm"),  # its torque limit [Nm]
 )
-TG_ACCEL, FF_M, FF_C, FF_FC = PARAMS.block(
+TG_ACCEL, FF_M, FF_C, FF_FC, LD_MM, LD_TAU = PARAMS.block(
     "two_dof",  # 2-DOF feed-forward from the nominal model (0 = off)
     ("TG_ACCEL", "trajectory_accel_mm_s2"),  # acceleration limit of the tracked trajectory [mm/s^2]
     ("FF_M", "ff_inertia"),  # torque feed-forward: inertia x trajectory acceleration [Nm s^2/mm]
     ("FF_C", "ff_viscous"),  # + viscous x trajectory velocity [Nm s/mm]
     ("FF_FC", "ff_coulomb_nm"),  # + Coulomb level x tanh(velocity / 1 mm/s) [Nm]
+    ("LD_MM", "landing_offset_mm"),  # the trajectory stops this far short of a holding reference [mm] (0 = off)
+    ("LD_TAU", "landing_tau_s"),  # ... then closes the offset with this time constant [s]
 )
 NOM_M, NOM_C, NOM_F_TAU, NOM_FC, NOM_FS, NOM_VS, NOM_DELTA, NOM_K, NOM_B = PARAMS.block(
     "fffo",  # the observer's identified (nominal) model

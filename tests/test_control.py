@@ -100,6 +100,9 @@ def test_non_finite_input_raises_and_leaves_the_state(bad):
         (lambda: pe.PPI(approach_kv=2.0), "approach_kv"),
         (lambda: pe.PPIFFFOAG(approach_c=-1.0), "approach_c"),
         (lambda: pe.PPIFFFOAG(approach_limit_nm=0.0), "approach_limit_nm"),
+        (lambda: pe.PPI(landing_offset_mm=0.005), "landing_offset_mm.*trajectory"),
+        (lambda: pe.make_controller({"controller": "p-pi-ag-2dof", "landing_offset_mm": 2.0}), "landing_offset_mm"),
+        (lambda: pe.make_controller({"controller": "p-pi-ag-2dof", "landing_tau_s": 0.0}), "landing_tau_s"),
     ],
 )
 def test_bad_controller_parameters(make, match):
@@ -140,3 +143,45 @@ def test_two_dof_off_is_the_plain_controller_and_on_settles_faster():
     slow = summarize(evaluate("p-pi", suite))[0]
     assert fast["fraction_settled"] == 1.0 and fast["median_settling_time_s"] < 0.2 * slow["median_settling_time_s"]
     assert fast["rule_breaks"] == 0
+
+
+@pytest.mark.parametrize("distance", [5.0, -0.3])
+def test_one_sided_landing_stops_short_on_the_side_it_comes_from_then_closes_in(distance):
+    """P-PI-AG-2DOF's trajectory never passes the reference, stops landing_offset_mm short of
+    it with zero velocity, and from there the offset shrinks by τ/(τ + Ts) per period."""
+    ctrl = pe.make_controller("p-pi-ag-2dof")
+    off, tau, ts = ctrl.landing_offset_mm, ctrl.landing_tau_s, 5e-4
+    assert off == 0.009 and tau == 0.01
+    ref = pe.settling_move(distance, start_mm=100.0, hold_s=0.1)
+    target, side = ref.x_ref_mm[-1], np.sign(distance)
+    b = ctrl.bind()
+    rs, ws = [], []
+    for x in ref.x_ref_mm:
+        b.step(float(x), 100.0, 0.0)
+        rs.append(b.state[L.TG_R])
+        ws.append(b.state[L.TG_W])
+    gap = side * (target - np.array(rs))  # how far short of the target, on the approach side
+    assert np.all(gap >= -1e-12)
+    landed = int(np.argmax(np.isclose(gap, off, rtol=0, atol=1e-9) & (np.array(ws) == 0.0)))
+    assert landed > 0
+    k = np.arange(landed, len(rs))[20:60]  # well into the close-in: the trajectory follows the decaying aim
+    ratio = gap[k[1:]] / gap[k[:-1]]
+    np.testing.assert_allclose(ratio, tau / (tau + ts), rtol=1e-6)
+    assert gap[-1] < 0.01 * off
+
+
+def test_one_sided_landing_on_the_training_draw_settles_sooner_than_the_2dof_with_less_overshoot():
+    """P-PI-AG-2DOF against P-PI-FFFO-AG-2DOF and the FFFO on the reduced `settle` suite of the
+    training seed 1000 (one of the draws its share and landing were chosen on;
+    docs/benchmark.md "One-sided landing"): measured 9.8 / 18.0 ms median / p90 at 1.1 µm median
+    overshoot, against 14.0 / 20.0 ms at 6.3 µm and the FFFO's 28.5 / 43.5 ms at 2.7 µm."""
+    from presliding_env.benchmark import evaluate, summarize
+
+    names = ("p-pi-ag-2dof", "p-pi-fffo-ag-2dof", "p-pi-fffo")
+    records = [r for c in names for r in evaluate(c, "settle", seeds=[1000], size="reduced")]
+    rows = {r["controller"]: r for r in summarize(records)}
+    new, old, fffo = rows["p-pi-ag-2dof"], rows["p-pi-fffo-ag-2dof"], rows["p-pi-fffo"]
+    assert new["fraction_settled"] == 1.0 and new["rule_breaks"] == 0
+    assert new["median_settling_time_s"] <= 0.75 * old["median_settling_time_s"]
+    assert new["p90_settling_time_s"] <= old["p90_settling_time_s"]
+    assert new["median_overshoot_mm"] <= fffo["median_overshoot_mm"] + 1e-3
