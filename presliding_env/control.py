@@ -68,6 +68,66 @@ def fffo_step(s, p, v_in: float) -> float:
     return fhat
 
 
+ID_MIN_TORQUE_NM = 0.2  # identification: samples under at least this torque, of one sign
+ID_SETTLE_PERIODS = 6.0  # ... held for this many periods (the nut has crossed its gap)
+ID_MIN_SPEED = 1.0  # ... while moving faster than this [mm/s]
+ID_ACCEL_SCALE = 3.0e4  # the prior's acceleration scale [mm/s^2]
+ID_FILTER_S = 2e-3  # torque and acceleration pass the same low-pass: above the nut mode the motor moves alone
+
+
+@kernel
+def identify_step(s, p) -> None:
+    """2-DOF with ``identify_inertia``: one sample of the online least-squares fit
+    u = J·a + Fc·sign(v) + c_n·v on the motor encoder, with the nominal J and Fc as a prior
+    worth ``identify_prior_samples`` samples at 30,000 mm/s².  a and v come from the last
+    three readings, u is the mean torque applied over the last two periods, and all three
+    pass the same 2 ms low-pass before they enter the sums: above the nut mode the motor moves
+    without the table, and unfiltered samples put the estimate 17 % low.  Only samples under a
+    torque of one sign for six periods, above 0.2 Nm and 1 mm/s, count (the nut is then in
+    contact, not crossing its gap).  Updates ``ID_J`` and ``ID_FC``, clamped to 0.5–2× and 0–3×
+    the nominal."""
+    ts = p[L.TS]
+    jn, fn = p[L.FF_M], p[L.FF_FC]
+    x0, x1, x2 = s[L.X_MEAS], s[L.X_MEAS_PREV], s[L.ID_X2]
+    u1, u0 = s[L.U_APPLIED], s[L.ID_U1]
+    if s[L.ID_J] == 0.0:  # first sample: start from the nominal model, no history yet
+        s[L.ID_J], s[L.ID_FC] = jn, fn
+        s[L.ID_X2], s[L.ID_U1] = x0, u1
+        return
+    if u1 * u0 > 0.0:
+        s[L.ID_RUN] += 1.0
+    else:
+        s[L.ID_RUN] = 0.0
+    a = (x0 - 2.0 * x1 + x2) / (ts * ts)
+    v = (x0 - x2) / (2.0 * ts)
+    u = 0.5 * (u0 + u1) - p[L.FF_C] * v
+    sg = 1.0 if v > 0.0 else -1.0
+    s[L.ID_UF] = lowpass(s[L.ID_UF], u, ts, ID_FILTER_S)
+    s[L.ID_AF] = lowpass(s[L.ID_AF], a, ts, ID_FILTER_S)
+    s[L.ID_SF] = lowpass(s[L.ID_SF], sg, ts, ID_FILTER_S)
+    if s[L.ID_RUN] >= ID_SETTLE_PERIODS:
+        if abs(u) >= ID_MIN_TORQUE_NM and abs(v) >= ID_MIN_SPEED:
+            a, u, sg = s[L.ID_AF], s[L.ID_UF], s[L.ID_SF]
+            s[L.ID_SAA] += a * a
+            s[L.ID_SAS] += a * sg
+            s[L.ID_SSS] += 1.0
+            s[L.ID_SAU] += a * u
+            s[L.ID_SSU] += sg * u
+            s[L.ID_N] += 1.0
+            w = p[L.ID_PRIOR]
+            a2 = w * ID_ACCEL_SCALE * ID_ACCEL_SCALE
+            m11, m12, m22 = s[L.ID_SAA] + a2, s[L.ID_SAS], s[L.ID_SSS] + w
+            b1, b2 = s[L.ID_SAU] + a2 * jn, s[L.ID_SSU] + w * fn
+            det = m11 * m22 - m12 * m12
+            if det > 0.0:
+                j = (b1 * m22 - m12 * b2) / det
+                f = (m11 * b2 - m12 * b1) / det
+                s[L.ID_J] = min(2.0 * jn, max(0.5 * jn, j))
+                s[L.ID_FC] = min(3.0 * fn, max(0.0, f))
+    s[L.ID_X2] = x1
+    s[L.ID_U1] = u1
+
+
 @kernel
 def trajectory_step(s, p, x_ref: float):
     """2-DOF: advance the acceleration-limited trajectory that chases the reference; returns
@@ -132,8 +192,12 @@ def controller_step(s, p, x_ref: float, u_residual: float) -> float:
     w_ff = 0.0
     u_ff = 0.0
     if two_dof:
+        jm, fc = p[L.FF_M], p[L.FF_FC]
+        if p[L.ID_ON] != 0.0:
+            identify_step(s, p)
+            jm, fc = s[L.ID_J], s[L.ID_FC]
         x_ref, w_ff, a_ff = trajectory_step(s, p, x_ref)
-        u_ff = p[L.FF_M] * a_ff + p[L.FF_C] * w_ff + p[L.FF_FC] * detmath.tanh(w_ff)
+        u_ff = jm * a_ff + p[L.FF_C] * w_ff + fc * detmath.tanh(w_ff)
     e = x_ref - s[L.X_MEAS]
     u_base = 0.0
     ev = 0.0
@@ -223,9 +287,19 @@ class Controller:
     )
     landing_tau_s: float = param(0.01, "... then closes that offset with this time constant", "s", low=0, high=1,
                                  low_open=True)  # fmt: skip
+    identify_inertia: bool = param(
+        False, "2-DOF: feed-forward inertia and Coulomb level identified online (least squares on the encoder)"
+    )
+    identify_prior_samples: float = param(1.0, "... the nominal model's weight, in samples", low=0, high=1e6)
 
     def __post_init__(self) -> None:
         validate_fields(self)
+        if self.identify_inertia and (self.trajectory_accel_mm_s2 <= 0.0 or self.ff_inertia <= 0.0):
+            raise ValueError(
+                f"{type(self).__name__}.identify_inertia=True needs the 2-DOF trajectory and feed-forward "
+                f"(trajectory_accel_mm_s2 > 0 and ff_inertia > 0, the prior); got {self.trajectory_accel_mm_s2!r} "
+                f"and {self.ff_inertia!r}"
+            )
         if self.landing_offset_mm > 0.0 and self.trajectory_accel_mm_s2 <= 0.0:
             raise ValueError(
                 f"{type(self).__name__}.landing_offset_mm={self.landing_offset_mm!r} needs the 2-DOF trajectory "
@@ -471,6 +545,17 @@ class PPIAG2DOF(PPI2DOF):
 
 
 @dataclass(frozen=True)
+class PPIAG2DOFID(PPIAG2DOF):
+    """P-PI-AG-2DOF whose feed-forward uses the inertia and Coulomb level it identifies online
+    from the encoder and its own torque (``identify_inertia``; :func:`identify_step`), starting
+    from the nominal model with the weight of one sample (chosen on training draws,
+    docs/benchmark.md "Online inertia identification")."""
+
+    name: ClassVar[str] = "p-pi-ag-2dof-id"
+    identify_inertia: bool = True
+
+
+@dataclass(frozen=True)
 class PPIFFFO2DOF(PPIFFFO):
     """P-PI-FFFO with the 2-DOF trajectory and feed-forward of :class:`PPI2DOF`, without its
     Coulomb term (the observer carries the friction)."""
@@ -492,7 +577,8 @@ class PPIFFFOAG2DOF(PPIFFFOAG):
 
 
 CONTROLLERS: dict[str, type[Controller]] = {
-    c.name: c for c in (PPI, PIPI, PPIFFFO, PPIFFFOAG, PPI2DOF, PPIAG2DOF, PPIFFFO2DOF, PPIFFFOAG2DOF, NoController)
+    c.name: c
+    for c in (PPI, PIPI, PPIFFFO, PPIFFFOAG, PPI2DOF, PPIAG2DOF, PPIAG2DOFID, PPIFFFO2DOF, PPIFFFOAG2DOF, NoController)
 }
 
 

@@ -57,6 +57,38 @@ TG_R, TG_W, TG_A, TG_READY, LD_XREF, LD_DIR, LD_OFFSET, LD_CREEP = STATE.block(
     "LD_OFFSET",  # how far short of a holding reference the trajectory aims now [mm]
     "LD_CREEP",  # 1.0 once the trajectory has reached its short target (the offset then decays)
 )
+(
+    ID_X2,
+    ID_U1,
+    ID_RUN,
+    ID_SAA,
+    ID_SAS,
+    ID_SSS,
+    ID_SAU,
+    ID_SSU,
+    ID_N,
+    ID_J,
+    ID_FC,
+    ID_UF,
+    ID_AF,
+    ID_SF,
+) = STATE.block(
+    "identification",  # 2-DOF: online least squares of inertia and Coulomb level (control.identify_step)
+    "ID_X2",  # encoder position two samples back [mm]
+    "ID_U1",  # torque applied the period before last [Nm]
+    "ID_RUN",  # periods since the applied torque last changed sign
+    "ID_SAA",  # sums over the accepted samples: a·a, a·s, s·s, a·u, s·u (s = sign of the velocity)
+    "ID_SAS",
+    "ID_SSS",
+    "ID_SAU",
+    "ID_SSU",
+    "ID_N",  # accepted samples
+    "ID_J",  # inertia estimate [Nm s^2/mm] (0 until the first sample)
+    "ID_FC",  # Coulomb level estimate [Nm]
+    "ID_UF",  # torque, acceleration and velocity sign, each through the same low-pass
+    "ID_AF",
+    "ID_SF",
+)
 # FFFO: observer copy driven by the P-loop output, and nominal model driven by the encoder;
 # each 2SEP copy keeps its presliding memory (friction.twosep: z1, direction, travel, stack)
 PRESLIDING_MEMORY_DEPTH = 8  # reversal points the 2SEP presliding memory holds
@@ -106,7 +138,7 @@ CTRL, KP, KI, PGAIN, IGAIN, ANTIWINDUP, AG_KV, AG_C, AG_LIMIT = PARAMS.block(
     ("AG_C", "approach_c"),  # its velocity command per mm of error [1/s]
     ("AG_LIMIT", "approach_limit_nm"),  # its torque limit [Nm]
 )
-TG_ACCEL, FF_M, FF_C, FF_FC, LD_MM, LD_TAU = PARAMS.block(
+TG_ACCEL, FF_M, FF_C, FF_FC, LD_MM, LD_TAU, ID_ON, ID_PRIOR = PARAMS.block(
     "two_dof",  # 2-DOF feed-forward from the nominal model (0 = off)
     ("TG_ACCEL", "trajectory_accel_mm_s2"),  # acceleration limit of the tracked trajectory [mm/s^2]
     ("FF_M", "ff_inertia"),  # torque feed-forward: inertia x trajectory acceleration [Nm s^2/mm]
@@ -114,6 +146,8 @@ TG_ACCEL, FF_M, FF_C, FF_FC, LD_MM, LD_TAU = PARAMS.block(
     ("FF_FC", "ff_coulomb_nm"),  # + Coulomb level x tanh(velocity / 1 mm/s) [Nm]
     ("LD_MM", "landing_offset_mm"),  # the trajectory stops this far short of a holding reference [mm] (0 = off)
     ("LD_TAU", "landing_tau_s"),  # ... then closes the offset with this time constant [s]
+    ("ID_ON", "identify_inertia"),  # 1.0 = feed-forward and trajectory from the online estimate
+    ("ID_PRIOR", "identify_prior_samples"),  # weight of the nominal model, in samples
 )
 NOM_M, NOM_C, NOM_F_TAU, NOM_FC, NOM_FS, NOM_VS, NOM_DELTA, NOM_K, NOM_B = PARAMS.block(
     "fffo",  # the observer's identified (nominal) model

@@ -185,3 +185,30 @@ def test_one_sided_landing_on_the_training_draw_settles_sooner_than_the_2dof_wit
     assert new["median_settling_time_s"] <= 0.75 * old["median_settling_time_s"]
     assert new["p90_settling_time_s"] <= old["p90_settling_time_s"]
     assert new["median_overshoot_mm"] <= fffo["median_overshoot_mm"] + 1e-3
+
+
+@pytest.mark.parametrize("scale", [1.0, 1.2, 0.8])
+def test_online_identification_finds_the_inertia_of_a_two_mass_axis(scale):
+    """identify_inertia's least squares on the encoder, over one 3.8 mm move of P-PI-AG-2DOF on
+    the two-mass axis with backlash: within 3 % of the axis' total inertia with the nominal
+    prior 20 % off (measured: 0.4 % low on the nominal axis, 1.7 % low at ×1.2, 2.7 % high at
+    ×0.8 — the prior's pull over 33 samples)."""
+    ax = pe.AxisParams(motor_inertia=1.5e-5 * scale, table_inertia=1.6e-5 * scale)
+    ctrl = pe.make_controller({"controller": "p-pi-ag-2dof", "identify_inertia": True})
+    tr = pe.simulate(pe.settling_move(3.807, start_mm=100.0, hold_s=0.05), ctrl, axis=ax, friction="2sep")
+    est = tr.final_state[L.ID_J]
+    assert est == pytest.approx(ax.total_inertia, rel=0.03)
+    assert tr.final_state[L.ID_N] >= 20
+    assert 0.03 <= tr.final_state[L.ID_FC] <= 0.07  # the 2SEP Coulomb level 0.05 plus the bearings' 0.005
+
+
+@pytest.mark.parametrize(
+    "spec",
+    [
+        {"controller": "p-pi", "identify_inertia": True},
+        {"controller": "p-pi-ag-2dof", "identify_inertia": True, "ff_inertia": 0.0},
+    ],
+)
+def test_online_identification_needs_the_2dof_feed_forward(spec):
+    with pytest.raises(ValueError, match="identify_inertia"):
+        pe.make_controller(spec)
