@@ -19,8 +19,9 @@ from pathlib import Path
 from presliding_env.benchmark import LIMIT, evaluate, summarize
 
 SUITES = ("settle", "robust", "duty", "paper")
-BASE, FFFO, TWO_DOF = "p-pi-fffo-ag", "p-pi-fffo", ("p-pi-2dof", "p-pi-fffo-ag-2dof", "p-pi-ag-2dof")
-CANDIDATES = ("p-pi-fffo-ag", "p-pi-2dof", "p-pi-fffo-ag-2dof", "p-pi-ag-2dof")
+BASE, FFFO = "p-pi-fffo-ag", "p-pi-fffo"
+TWO_DOF = ("p-pi-2dof", "p-pi-fffo-ag-2dof", "p-pi-ag-2dof", "p-pi-ag-2dof-id")
+CANDIDATES = ("p-pi-fffo-ag", "p-pi-2dof", "p-pi-fffo-ag-2dof", "p-pi-ag-2dof", "p-pi-ag-2dof-id")
 
 
 def _ms(t: float) -> str:
