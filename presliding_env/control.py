@@ -129,6 +129,16 @@ def identify_step(s, p) -> None:
 
 
 @kernel
+def set_reference_ahead(s, p, x_ref, k: int) -> None:
+    """Give a 2-DOF controller with ``trajectory_preview_periods`` = H its preview: x_ref[k + H]
+    (the last sample past the end).  Every loop that runs a controller over a reference array
+    calls it before the period's controller step; it does nothing when H is 0."""
+    h = int(p[L.TG_PREVIEW])
+    if h > 0:
+        s[L.PV_AHEAD] = x_ref[min(k + h, x_ref.size - 1)]
+
+
+@kernel
 def trajectory_step(s, p, x_ref: float):
     """2-DOF: advance the acceleration-limited trajectory that chases the reference; returns
     its (position, velocity, acceleration) for this period.
@@ -150,7 +160,12 @@ def trajectory_step(s, p, x_ref: float):
     if s[L.TG_READY] == 0.0:
         s[L.TG_R], s[L.TG_W], s[L.TG_READY] = x_ref, 0.0, 1.0
         s[L.LD_XREF], s[L.LD_OFFSET], s[L.LD_CREEP] = x_ref, 0.0, 1.0
+        s[L.PV_PREV] = x_ref
     r, w = s[L.TG_R], s[L.TG_W]
+    moving = x_ref != s[L.PV_PREV]  # the reference itself moved since the last period
+    s[L.PV_PREV] = x_ref
+    if p[L.TG_PREVIEW] > 0.0 and moving:  # chase where the reference will be H periods on
+        x_ref = s[L.PV_AHEAD]
     if p[L.LD_MM] > 0.0:
         if x_ref != s[L.LD_XREF]:  # the reference moves: aim short again, on the side it comes from
             s[L.LD_DIR] = 1.0 if x_ref > s[L.LD_XREF] else -1.0
@@ -160,7 +175,7 @@ def trajectory_step(s, p, x_ref: float):
         aim = x_ref - s[L.LD_DIR] * s[L.LD_OFFSET]
         if s[L.LD_CREEP] == 0.0 and w == 0.0 and abs(aim - r) < 1e-9:
             s[L.LD_CREEP] = 1.0
-        if s[L.LD_CREEP] != 0.0:
+        if s[L.LD_CREEP] != 0.0 and not moving:  # close in only once the reference itself holds
             tau = p[L.LD_TAU]
             s[L.LD_OFFSET] *= tau / (tau + ts)
             aim = x_ref - s[L.LD_DIR] * s[L.LD_OFFSET]
@@ -291,6 +306,10 @@ class Controller:
         False, "2-DOF: feed-forward inertia and Coulomb level identified online (least squares on the encoder)"
     )
     identify_prior_samples: float = param(1.0, "... the nominal model's weight, in samples", low=0, high=1e6)
+    trajectory_preview_periods: int = param(
+        0, "2-DOF: while the reference moves, the trajectory chases it this many periods ahead (0: off)",
+        low=0, high=1000,
+    )  # fmt: skip
 
     def __post_init__(self) -> None:
         validate_fields(self)
@@ -351,8 +370,20 @@ class BoundController:
     def reset(self) -> None:
         self.state[:] = 0.0
 
-    def step(self, x_ref_mm: float, x_meas_mm: float, v_meas_mm_s: float, u_residual_nm: float = 0.0) -> float:
-        values = (("x_ref_mm", x_ref_mm), ("x_meas_mm", x_meas_mm), ("v_meas_mm_s", v_meas_mm_s))
+    def step(
+        self,
+        x_ref_mm: float,
+        x_meas_mm: float,
+        v_meas_mm_s: float,
+        u_residual_nm: float = 0.0,
+        x_ref_ahead_mm: float | None = None,
+    ) -> float:
+        """``x_ref_ahead_mm``: the reference ``trajectory_preview_periods`` periods ahead (needed
+        only with that preview on; the reference itself when omitted)."""
+        if x_ref_ahead_mm is None:
+            x_ref_ahead_mm = x_ref_mm
+        values = (("x_ref_mm", x_ref_mm), ("x_meas_mm", x_meas_mm), ("v_meas_mm_s", v_meas_mm_s),
+                  ("x_ref_ahead_mm", x_ref_ahead_mm))  # fmt: skip
         for key, value in (*values, ("u_residual_nm", u_residual_nm)):
             try:
                 finite = math.isfinite(value)
@@ -366,6 +397,7 @@ class BoundController:
             s[L.SENSOR_READY] = 1.0
         s[L.X_MEAS_PREV], s[L.V_MEAS_PREV] = s[L.X_MEAS], s[L.V_MEAS]
         s[L.X_MEAS], s[L.V_MEAS] = x_meas_mm, v_meas_mm_s
+        s[L.PV_AHEAD] = float(x_ref_ahead_mm)
         u = controller_step(s, self.params, float(x_ref_mm), float(u_residual_nm))
         s[L.U_APPLIED] = u
         return float(u)
@@ -524,21 +556,27 @@ class PPI2DOF(PPI):
 # fastest `settle` (median + p90) whose median overshoot on `settle`, `duty` and `paper` stays
 # within the P-PI-FFFO's + 1 µm.
 PPI_AG_2DOF_SHARE = 0.5
+# Its trajectory sees the reference 10 periods (5 ms) ahead, as a drive's interpolator has it and
+# as the envs' observation shows it (`ref_ahead`); not scanned.
+TWO_DOF_PREVIEW = 10
 
 
 @dataclass(frozen=True)
 class PPIAG2DOF(PPI2DOF):
-    """P-PI-2DOF with the approach gain of :class:`PPIFFFOAG` and a one-sided landing: the
-    trajectory stops ``landing_offset_mm`` short of a holding reference, on the side it
-    comes from, then closes the offset with time constant ``landing_tau_s`` while the
+    """P-PI-2DOF with the reference preview, the approach gain of :class:`PPIFFFOAG` and a
+    one-sided landing: while the reference moves, the trajectory chases where it will be
+    ``trajectory_preview_periods`` (10) periods on, so it brakes toward a stop 5 ms before the
+    reference gets there; it stops ``landing_offset_mm`` short of a holding reference, on the
+    side it comes from, then closes the offset with time constant ``landing_tau_s`` while the
     approach gain pulls the axis the last microns.  Without the FFFO (on the 2-DOF
     trajectory its residual chatters at high torque; the Coulomb feed-forward carries the
     sliding friction).  Share and landing chosen on training draws (docs/benchmark.md,
-    "One-sided landing")."""
+    "Preview and one-sided landing")."""
 
     name: ClassVar[str] = "p-pi-ag-2dof"
     approach_kv: float = 0.0175
     approach_c: float = 400.0
+    trajectory_preview_periods: int = TWO_DOF_PREVIEW
     trajectory_accel_mm_s2: float = field(default_factory=lambda: two_dof_accel(share=PPI_AG_2DOF_SHARE))
     landing_offset_mm: float = 0.009
     landing_tau_s: float = 0.01

@@ -28,7 +28,7 @@ import numpy as np
 
 from . import layout as L
 from ._jit import kernel
-from .control import controller_step, make_controller
+from .control import controller_step, make_controller, set_reference_ahead
 from .envs.episode_layout import EP_END_STEP, EP_K, EP_PREV_ACTION, EP_TORQUE_SCALE, EP_TRACK_STOPS
 from .envs.kernels import REF_AHEAD_STEPS, new_episode_array, write_obs
 from .params import AxisParams, SensorParams, build_params
@@ -61,6 +61,7 @@ def drive_step(
     elif a > 1.0:
         a = 1.0
     sensor_update(s, p, x_meas)
+    set_reference_ahead(s, p, x_ref, 0)
     u = controller_step(s, p, x_ref[0], a * ep[EP_TORQUE_SCALE])
     s[L.U_APPLIED] = u
     ep[EP_PREV_ACTION] = a
@@ -89,7 +90,7 @@ class DrivePolicy:
         self.axis = AxisParams(**meta["axis"])
         self.sensors = SensorParams(**meta["sensors"])
         self.preview_steps = int(meta["preview_steps"])
-        self.window = 1 + max(REF_AHEAD_STEPS, self.preview_steps)
+        self.window = 1 + max(REF_AHEAD_STEPS, self.preview_steps, self.controller.trajectory_preview_periods)
         n_obs = self.mean.size
         self.p = build_params(self.axis, "none", self.sensors, self.controller)
         self.ep = new_episode_array(

@@ -46,7 +46,7 @@ U_BASE, INT_V, INT_X, V_CMD, SATURATED, X_REF_PREV = STATE.block(
     "SATURATED",  # 1.0 if the last command was clipped to the torque limit
     "X_REF_PREV",  # position reference of the previous period [mm] (the trajectory's, 2-DOF)
 )
-TG_R, TG_W, TG_A, TG_READY, LD_XREF, LD_DIR, LD_OFFSET, LD_CREEP = STATE.block(
+TG_R, TG_W, TG_A, TG_READY, LD_XREF, LD_DIR, LD_OFFSET, LD_CREEP, PV_AHEAD, PV_PREV = STATE.block(
     "trajectory",  # 2-DOF: the acceleration-limited trajectory the loop tracks (control.trajectory_step)
     "TG_R",  # its position [mm]
     "TG_W",  # its velocity [mm/s]
@@ -56,6 +56,8 @@ TG_R, TG_W, TG_A, TG_READY, LD_XREF, LD_DIR, LD_OFFSET, LD_CREEP = STATE.block(
     "LD_DIR",  # direction of the reference's last motion (+1 / -1)
     "LD_OFFSET",  # how far short of a holding reference the trajectory aims now [mm]
     "LD_CREEP",  # 1.0 once the trajectory has reached its short target (the offset then decays)
+    "PV_AHEAD",  # preview: the reference TG_PREVIEW periods ahead, set by the caller [mm]
+    "PV_PREV",  # the reference of the previous period [mm]
 )
 (
     ID_X2,
@@ -138,7 +140,7 @@ CTRL, KP, KI, PGAIN, IGAIN, ANTIWINDUP, AG_KV, AG_C, AG_LIMIT = PARAMS.block(
     ("AG_C", "approach_c"),  # its velocity command per mm of error [1/s]
     ("AG_LIMIT", "approach_limit_nm"),  # its torque limit [Nm]
 )
-TG_ACCEL, FF_M, FF_C, FF_FC, LD_MM, LD_TAU, ID_ON, ID_PRIOR = PARAMS.block(
+TG_ACCEL, FF_M, FF_C, FF_FC, LD_MM, LD_TAU, ID_ON, ID_PRIOR, TG_PREVIEW = PARAMS.block(
     "two_dof",  # 2-DOF feed-forward from the nominal model (0 = off)
     ("TG_ACCEL", "trajectory_accel_mm_s2"),  # acceleration limit of the tracked trajectory [mm/s^2]
     ("FF_M", "ff_inertia"),  # torque feed-forward: inertia x trajectory acceleration [Nm s^2/mm]
@@ -148,6 +150,7 @@ TG_ACCEL, FF_M, FF_C, FF_FC, LD_MM, LD_TAU, ID_ON, ID_PRIOR = PARAMS.block(
     ("LD_TAU", "landing_tau_s"),  # ... then closes the offset with this time constant [s]
     ("ID_ON", "identify_inertia"),  # 1.0 = feed-forward and trajectory from the online estimate
     ("ID_PRIOR", "identify_prior_samples"),  # weight of the nominal model, in samples
+    ("TG_PREVIEW", "trajectory_preview_periods"),  # the trajectory chases the reference this far ahead
 )
 NOM_M, NOM_C, NOM_F_TAU, NOM_FC, NOM_FS, NOM_VS, NOM_DELTA, NOM_K, NOM_B = PARAMS.block(
     "fffo",  # the observer's identified (nominal) model

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from . import layout as L
-from .control import controller_step
+from .control import controller_step, set_reference_ahead
 from .friction.base import ContinuousForm
 from .friction.dahl import DahlParams
 from .friction.registry import module_for
@@ -158,6 +158,7 @@ def reference_simulate(
         s[L.X_M] = y[0]
         out[kk] = y[0]
         sensor_read(s, p, 0.0)
+        set_reference_ahead(s, p, x_ref, kk)
         u = controller_step(s, p, x_ref[kk], 0.0)
         s[L.U_APPLIED] = u
         t, t_end = 0.0, ts

@@ -14,7 +14,7 @@ from numba import prange
 from . import layout as L
 from ._jit import kernel, parallel_kernel
 from ._validate import check_range
-from .control import Controller, make_controller
+from .control import Controller, make_controller, set_reference_ahead
 from .friction import FrictionParams
 from .loop import closed_loop_step
 from .params import AxisParams, SensorParams, build_params, initial_state
@@ -27,6 +27,7 @@ def run_episode(s, p, x_ref, u_residual, noise, rec) -> None:
     """Run len(x_ref) control steps from state s (modified in place) into rec[n, N_REC]."""
     for k in range(x_ref.size):
         record_plant(s, rec, k, x_ref[k])
+        set_reference_ahead(s, p, x_ref, k)
         u = closed_loop_step(s, p, x_ref[k], u_residual[k], noise[k])
         record_controller(s, rec, k, u)
 

@@ -173,7 +173,7 @@ def test_one_sided_landing_stops_short_on_the_side_it_comes_from_then_closes_in(
 def test_one_sided_landing_on_the_training_draw_settles_sooner_than_the_2dof_with_less_overshoot():
     """P-PI-AG-2DOF against P-PI-FFFO-AG-2DOF and the FFFO on the reduced `settle` suite of the
     training seed 1000 (one of the draws its share and landing were chosen on;
-    docs/benchmark.md "One-sided landing"): measured 9.8 / 18.0 ms median / p90 at 1.1 µm median
+    docs/benchmark.md "Preview and one-sided landing"): measured 8.5 / 13.5 ms median / p90 at 0.9 µm median
     overshoot, against 14.0 / 20.0 ms at 6.3 µm and the FFFO's 28.5 / 43.5 ms at 2.7 µm."""
     from presliding_env.benchmark import evaluate, summarize
 
@@ -212,3 +212,40 @@ def test_online_identification_finds_the_inertia_of_a_two_mass_axis(scale):
 def test_online_identification_needs_the_2dof_feed_forward(spec):
     with pytest.raises(ValueError, match="identify_inertia"):
         pe.make_controller(spec)
+
+
+def test_bound_controller_with_the_preview_equals_the_closed_loop_kernel():
+    """P-PI-AG-2DOF's trajectory reads the reference 10 periods ahead: fed x_ref[k + 10] (the
+    last sample past the end) a hand-written loop gives the episode kernel's torques."""
+    ctrl = pe.make_controller("p-pi-ag-2dof")
+    assert ctrl.trajectory_preview_periods == 10
+    ref = pe.settling_move(3.0, hold_s=0.05)
+    tr = pe.simulate(ref, ctrl, friction="2sep")
+    c = ctrl.bind()
+    xr = tr.x_ref_mm
+    ahead = xr[np.minimum(np.arange(xr.size) + 10, xr.size - 1)]
+    u = [c.step(a, xm, vm, 0.0, b) for a, xm, vm, b in zip(xr, tr.x_meas_mm, tr.data[:, 3], ahead, strict=True)]
+    np.testing.assert_allclose(u, tr.torque_nm, rtol=1e-12, atol=1e-15)
+
+
+def test_the_preview_brakes_toward_the_stop_before_the_reference_gets_there_never_past_it():
+    """With the preview the trajectory never moves before the reference does, never passes
+    the target, and on a 27.6 mm move it reaches its short target 8 periods sooner (4 ms of the
+    preview's 5)."""
+    ref = pe.settling_move(27.59, start_mm=100.0, hold_s=0.05)
+    target, start = ref.x_ref_mm[-1], ref.x_ref_mm[0]
+    xr = ref.x_ref_mm
+    ahead = xr[np.minimum(np.arange(xr.size) + 10, xr.size - 1)]
+    stops = {}
+    for h in (0, 10):
+        b = pe.make_controller({"controller": "p-pi-ag-2dof", "trajectory_preview_periods": h}).bind()
+        rs = []
+        for x, a in zip(xr, ahead, strict=True):
+            b.step(float(x), 100.0, 0.0, 0.0, float(a))
+            rs.append(b.state[L.TG_R])
+        rs = np.array(rs)
+        first_ref_move = int(np.argmax(xr != start))
+        assert np.all(rs[:first_ref_move] == start)  # nothing before the reference starts
+        assert np.all(rs <= target + 1e-12)  # never past the target
+        stops[h] = int(np.argmax(rs >= target - 0.0090001))  # the short target, landing_offset_mm
+    assert 8 <= stops[0] - stops[10] <= 12, stops

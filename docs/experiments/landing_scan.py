@@ -1,5 +1,5 @@
 """The scan that chose P-PI-AG-2DOF's trajectory share and one-sided landing (docs/benchmark.md,
-"One-sided landing"), on training draws only.
+"Preview and one-sided landing"), on training draws only.
 
     python docs/experiments/landing_scan.py
 
@@ -26,6 +26,7 @@ SUITES = ("settle", "duty", "paper", "robust")
 SHARES = (0.5, 0.55, 0.6)
 OFFSETS_MM = (0.006, 0.008, 0.009)
 TAUS_S = (0.01, 0.02)
+PREVIEW = 10  # the trajectory's preview [periods]: 5 ms, what the envs' observation shows (not scanned)
 
 
 def _ms(t: float) -> str:
@@ -51,7 +52,10 @@ def main() -> None:
     for name in ("p-pi-fffo", "p-pi-fffo-ag", "p-pi-fffo-ag-2dof"):
         print(row(name, make_controller(name)), flush=True)
     for share, offset, tau in itertools.product(SHARES, OFFSETS_MM, TAUS_S):
-        ctrl = PPIAG2DOF(trajectory_accel_mm_s2=two_dof_accel(share=share), landing_offset_mm=offset, landing_tau_s=tau)
+        ctrl = PPIAG2DOF(
+            trajectory_accel_mm_s2=two_dof_accel(share=share), landing_offset_mm=offset, landing_tau_s=tau,
+            trajectory_preview_periods=PREVIEW,
+        )  # fmt: skip
         print(row(f"share {share}, offset {offset * 1e3:.0f} µm, τ {tau * 1e3:.0f} ms", ctrl), flush=True)
 
 

@@ -17,6 +17,7 @@ from numba import prange
 from .. import detmath
 from .. import layout as L
 from .._jit import kernel, parallel_kernel
+from ..control import set_reference_ahead
 from ..friction.dispatch import friction_presliding
 from ..loop import closed_loop_step
 from ..metrics import BAND_MM
@@ -146,6 +147,7 @@ def env_step(s, p, x_ref, v_ref, noise, ep, action: float, obs_out, rec, rec_k: 
     xr = x_ref[k]
     if rec_k >= 0:
         record_plant(s, rec, rec_k, xr)
+    set_reference_ahead(s, p, x_ref, k)
     u = closed_loop_step(s, p, xr, action * ep[EP_TORQUE_SCALE], noise[k])
     if rec_k >= 0:
         record_controller(s, rec, rec_k, u)
