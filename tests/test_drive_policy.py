@@ -114,3 +114,31 @@ def test_the_onnx_export_gives_the_plug_ins_actions(exported, tmp_path):
     assert np.max(np.abs(np.clip(got, -1, 1) - actions)) <= 1e-6
     meta = session.get_modelmeta().custom_metadata_map["presliding_env"]
     assert '"torque_scale": 0.2' in meta
+
+
+def test_the_plug_in_hands_a_previewing_base_controller_its_preview(exported, tmp_path):
+    """The same network on P-PI-AG-2DOF (a base whose trajectory reads the reference 10
+    periods ahead): the plug-in's torques equal the env's closed loop with that base exactly,
+    and its reference window grows with a longer preview."""
+    import json
+
+    data = dict(np.load(exported))
+    meta = json.loads(str(data["meta"]))
+    meta["base_controller"] = {"controller": "p-pi-ag-2dof"}
+    data["meta"] = np.array(json.dumps(meta))
+    path = tmp_path / "previewing.npz"
+    np.savez(path, **data)
+    dp = DrivePolicy.load(path)
+    assert dp.window == 11  # the observation's 5 ms ahead already holds the base's sample
+    meta["base_controller"] = {"controller": "p-pi-ag-2dof", "trajectory_preview_periods": 20}
+    np.savez(tmp_path / "longer.npz", **{**data, "meta": np.array(json.dumps(meta))})
+    assert DrivePolicy.load(tmp_path / "longer.npz").window == 21
+
+    import copy
+
+    agent = copy.copy(load_agent(ZOO))
+    agent.env_kwargs = {**agent.env_kwargs, "base_controller": {"controller": "p-pi-ag-2dof"}}
+    scenario = next(s for s in make_suite("duty", 0, "reduced") if "delay" not in s.name)
+    expected = rollout_policy(agent, [scenario], 0)[0].torque_nm
+    torques, _, _ = _drive_loop(dp, scenario)
+    np.testing.assert_array_equal(torques, expected)
