@@ -319,6 +319,13 @@ def delay_of(record: dict[str, Any]) -> str:
     return "no delay" if n == 0 else f"{n}-period delay"
 
 
+_BAND_LABELS = [distance_band({"distance_mm": lo}) for lo, _ in DISTANCE_BANDS]
+GROUP_ORDER = {  # summarize(by=...) rows: distance bands from short to long, the undelayed plants first
+    "distance": _BAND_LABELS.index,
+    "delay": lambda g: (g != "no delay", g),
+}
+
+
 def _times(rs: list[dict[str, Any]], key: str) -> np.ndarray:
     return np.array([np.inf if r.get(key) is None else r[key] for r in rs])
 
@@ -343,15 +350,10 @@ def summarize(records: list[dict[str, Any]], by: str | None = None) -> list[dict
         mine = [r for r in records if r["controller"] == c]
         if key_of is None:
             groups: list[Any] = [None]
-        elif by == "distance":
-            present = {distance_band(r) for r in mine}
-            groups = [g for g in (distance_band({"distance_mm": lo}) for lo, _ in DISTANCE_BANDS) if g in present]
         else:
-            groups = (
-                sorted(dict.fromkeys(key_of(r) for r in mine), key=lambda g: (g != "no delay", g))
-                if by == "delay"
-                else list(dict.fromkeys(key_of(r) for r in mine))
-            )
+            groups = list(dict.fromkeys(key_of(r) for r in mine))  # in order of appearance ...
+            if by in GROUP_ORDER:  # ... or in the grouping's own order
+                groups.sort(key=GROUP_ORDER[by])
         for g in groups:
             rs = [r for r in mine if key_of is None or key_of(r) == g]
             ts = _times(rs, "settling_time_s")

@@ -110,13 +110,12 @@ def identify_step(s, p) -> None:
             a, u, sg = s[L.ID_AF], s[L.ID_UF], s[L.ID_SF]
             s[L.ID_SAA] += a * a
             s[L.ID_SAS] += a * sg
-            s[L.ID_SSS] += 1.0
             s[L.ID_SAU] += a * u
             s[L.ID_SSU] += sg * u
             s[L.ID_N] += 1.0
             w = p[L.ID_PRIOR]
             a2 = w * ID_ACCEL_SCALE * ID_ACCEL_SCALE
-            m11, m12, m22 = s[L.ID_SAA] + a2, s[L.ID_SAS], s[L.ID_SSS] + w
+            m11, m12, m22 = s[L.ID_SAA] + a2, s[L.ID_SAS], s[L.ID_N] + w
             b1, b2 = s[L.ID_SAU] + a2 * jn, s[L.ID_SSU] + w * fn
             det = m11 * m22 - m12 * m12
             if det > 0.0:

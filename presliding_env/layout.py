@@ -65,7 +65,6 @@ TG_R, TG_W, TG_A, TG_READY, LD_XREF, LD_DIR, LD_OFFSET, LD_CREEP, PV_AHEAD, PV_P
     ID_RUN,
     ID_SAA,
     ID_SAS,
-    ID_SSS,
     ID_SAU,
     ID_SSU,
     ID_N,
@@ -79,12 +78,11 @@ TG_R, TG_W, TG_A, TG_READY, LD_XREF, LD_DIR, LD_OFFSET, LD_CREEP, PV_AHEAD, PV_P
     "ID_X2",  # encoder position two samples back [mm]
     "ID_U1",  # torque applied the period before last [Nm]
     "ID_RUN",  # periods since the applied torque last changed sign
-    "ID_SAA",  # sums over the accepted samples: a·a, a·s, s·s, a·u, s·u (s = sign of the velocity)
+    "ID_SAA",  # sums over the accepted samples: a·a, a·s, a·u, s·u (s = sign of the velocity)
     "ID_SAS",
-    "ID_SSS",
     "ID_SAU",
     "ID_SSU",
-    "ID_N",  # accepted samples
+    "ID_N",  # accepted samples: the fit's s·s sum (the sign counted as ±1)
     "ID_J",  # inertia estimate [Nm s^2/mm] (0 until the first sample)
     "ID_FC",  # Coulomb level estimate [Nm]
     "ID_UF",  # torque, acceleration and velocity sign, each through the same low-pass
