@@ -592,6 +592,25 @@ class PPIAG2DOFID(PPIAG2DOF):
     identify_inertia: bool = True
 
 
+# P-PI-AG-2DOF-LA's look-ahead [periods] and trajectory share, chosen by
+# docs/experiments/preview_scan.py on training draws by the same rule as the share above (and no
+# rule break on `settle` and `paper`).
+LOOK_AHEAD_PERIODS = 40
+PPI_AG_2DOF_LA_SHARE = 0.6
+
+
+@dataclass(frozen=True)
+class PPIAG2DOFLA(PPIAG2DOF):
+    """P-PI-AG-2DOF with a 20 ms reference look-ahead (``trajectory_preview_periods`` = 40, a
+    CNC interpolator's look-ahead rather than the envs' 5 ms) and share 0.6 of the torque, so
+    the trajectory brakes into a stop it sees coming and ends a long move with the reference
+    (docs/benchmark.md, "Look-ahead: P-PI-AG-2DOF-LA")."""
+
+    name: ClassVar[str] = "p-pi-ag-2dof-la"
+    trajectory_preview_periods: int = LOOK_AHEAD_PERIODS
+    trajectory_accel_mm_s2: float = field(default_factory=lambda: two_dof_accel(share=PPI_AG_2DOF_LA_SHARE))
+
+
 @dataclass(frozen=True)
 class PPIFFFO2DOF(PPIFFFO):
     """P-PI-FFFO with the 2-DOF trajectory and feed-forward of :class:`PPI2DOF`, without its
@@ -615,13 +634,14 @@ class PPIFFFOAG2DOF(PPIFFFOAG):
 
 CONTROLLERS: dict[str, type[Controller]] = {
     c.name: c
-    for c in (PPI, PIPI, PPIFFFO, PPIFFFOAG, PPI2DOF, PPIAG2DOF, PPIAG2DOFID, PPIFFFO2DOF, PPIFFFOAG2DOF, NoController)
+    for c in (PPI, PIPI, PPIFFFO, PPIFFFOAG, PPI2DOF, PPIAG2DOF, PPIAG2DOFID, PPIAG2DOFLA, PPIFFFO2DOF, PPIFFFOAG2DOF, NoController)
 }
 
 
 def make_controller(spec: str | Controller | dict[str, Any] | None) -> Controller:
     """Controller from a name ("p-pi", "pi-pi", "p-pi-fffo", "p-pi-fffo-ag", their 2-DOF
-    variants "p-pi-2dof", "p-pi-fffo-2dof", "p-pi-fffo-ag-2dof", "none"), an
+    variants "p-pi-2dof", "p-pi-fffo-2dof", "p-pi-fffo-ag-2dof", "p-pi-ag-2dof", "p-pi-ag-2dof-id",
+    "p-pi-ag-2dof-la", "none"), an
     instance, or a dict ``{"controller": name, **fields}`` (what ``Controller.to_dict`` gives,
     e.g. ``{"controller": "p-pi-fffo-ag", "approach_c": 300}``)."""
     if spec is None:

@@ -187,6 +187,24 @@ def test_one_sided_landing_on_the_training_draw_settles_sooner_than_the_2dof_wit
     assert new["median_overshoot_mm"] <= fffo["median_overshoot_mm"] + 1e-3
 
 
+def test_a_20_ms_look_ahead_ends_the_paper_profiles_stops_with_the_reference():
+    """P-PI-AG-2DOF-LA sees the reference 40 periods ahead, long enough to brake from 500 mm/s
+    at 0.6 of the torque: on `paper` (the Fig. 8 profile, nominal plant) every stop is in the
+    band when its reference stops, where P-PI-AG-2DOF's 5 ms preview leaves 11 ms (measured,
+    seed 0: 0.0 / 0.0 ms at 1.2 µm against 11.0 / 11.0 ms), without moving before a reference
+    starts or passing a target while it moves."""
+    from presliding_env.benchmark import evaluate, summarize
+
+    ctrl = pe.make_controller("p-pi-ag-2dof-la")
+    assert (ctrl.trajectory_preview_periods, ctrl.landing_offset_mm) == (40, 0.009)
+    records = [r for c in (ctrl, "p-pi-ag-2dof", "p-pi-fffo") for r in evaluate(c, "paper")]
+    rows = {r["controller"]: r for r in summarize(records)}
+    la, short, fffo = rows["p-pi-ag-2dof-la"], rows["p-pi-ag-2dof"], rows["p-pi-fffo"]
+    assert la["fraction_settled"] == 1.0 and la["rule_breaks"] == 0
+    assert la["p90_settling_time_s"] <= 0.0005 < 0.01 <= short["median_settling_time_s"]
+    assert la["max_overshoot_mm"] <= fffo["median_overshoot_mm"] + 1e-3
+
+
 @pytest.mark.parametrize("scale", [1.0, 1.2, 0.8])
 def test_online_identification_finds_the_inertia_of_a_two_mass_axis(scale):
     """identify_inertia's least squares on the encoder, over one 3.8 mm move of P-PI-AG-2DOF on
