@@ -14,7 +14,14 @@ from presliding_env.benchmark import LIMIT, SUITES, add_normalised_scores, evalu
 from presliding_env.oracle import has_stored_plans
 
 CONTROLLERS = ("p-pi", "pi-pi", "p-pi-fffo", "p-pi-fffo-ag")  # the default rows
-TWO_DOF_NAMES = ("p-pi-2dof", "p-pi-ag-2dof", "p-pi-ag-2dof-id", "p-pi-ag-2dof-la", "p-pi-fffo-2dof", "p-pi-fffo-ag-2dof")
+TWO_DOF_NAMES = (
+    "p-pi-2dof",
+    "p-pi-ag-2dof",
+    "p-pi-ag-2dof-id",
+    "p-pi-ag-2dof-la",
+    "p-pi-fffo-2dof",
+    "p-pi-fffo-ag-2dof",
+)
 ILC_NAMES = ("p-pi-ilc", "p-pi-fffo-ilc")
 
 

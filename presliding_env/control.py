@@ -634,7 +634,19 @@ class PPIFFFOAG2DOF(PPIFFFOAG):
 
 CONTROLLERS: dict[str, type[Controller]] = {
     c.name: c
-    for c in (PPI, PIPI, PPIFFFO, PPIFFFOAG, PPI2DOF, PPIAG2DOF, PPIAG2DOFID, PPIAG2DOFLA, PPIFFFO2DOF, PPIFFFOAG2DOF, NoController)
+    for c in (
+        PPI,
+        PIPI,
+        PPIFFFO,
+        PPIFFFOAG,
+        PPI2DOF,
+        PPIAG2DOF,
+        PPIAG2DOFID,
+        PPIAG2DOFLA,
+        PPIFFFO2DOF,
+        PPIFFFOAG2DOF,
+        NoController,
+    )
 }
 
 

@@ -60,7 +60,9 @@ def main() -> None:
     bound = {s: fffo[s]["median_overshoot_mm"] + 0.001 for s in ("settle", "duty", "paper")}
     best = None
     for base, h, share in itertools.product(BASES, HORIZONS, SHARES):
-        ctrl = replace(make_controller(base), trajectory_preview_periods=h, trajectory_accel_mm_s2=two_dof_accel(share=share))
+        ctrl = replace(
+            make_controller(base), trajectory_preview_periods=h, trajectory_accel_mm_s2=two_dof_accel(share=share)
+        )
         label = f"{base}, H {h} ({h / 2:g} ms), share {share}"
         sums = scores(label, ctrl)
         print(row(label, sums), flush=True)
