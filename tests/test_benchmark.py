@@ -239,19 +239,21 @@ def test_one_period_of_delay_makes_the_approach_gain_rattle_the_motor_across_the
     assert tail({"controller": "p-pi-fffo", "kp": 0.005}, sc.sensors)[0] < 0.05  # 0.009 Nm
 
 
-def test_a_zero_residual_on_the_previewing_2dof_through_the_env_scores_as_the_controller():
-    """The env hands P-PI-AG-2DOF-ID its 10-period reference preview as the simulator does:
-    a policy that adds nothing scores every `settle` move exactly as the controller itself
-    (a noiseless suite, so the two noise streams do not enter)."""
+@pytest.mark.parametrize("base", ["p-pi-ag-2dof-id", "p-pi-ag-2dof-la"])
+def test_a_zero_residual_on_the_previewing_2dof_through_the_env_scores_as_the_controller(base):
+    """The env hands P-PI-AG-2DOF-ID its 10-period and P-PI-AG-2DOF-LA its 40-period
+    reference preview as the simulator does: a policy that adds nothing scores every `settle`
+    move exactly as the controller itself (a noiseless suite, so the two noise streams do not
+    enter)."""
 
     class Zero:
-        env_kwargs = {"base_controller": "p-pi-ag-2dof-id"}
+        env_kwargs = {"base_controller": base}
 
         def predict(self, obs, state=None, episode_start=None, deterministic=True):
             return np.zeros((obs.shape[0], 1), np.float32), state
 
     a = evaluate(Zero(), "settle", size="reduced", name="x")
-    b = evaluate("p-pi-ag-2dof-id", "settle", size="reduced", name="x")
+    b = evaluate(base, "settle", size="reduced", name="x")
     keys = ("settling_time_s", "overshoot_mm", "final_error_mm", "peak_torque_nm")
     assert len(a) == len(b) == 36
     assert [[r[k] for k in keys] for r in a] == [[r[k] for k in keys] for r in b]
