@@ -7,7 +7,7 @@ Per suite (`settle`, `robust`, `duty`, `paper`) the bar is: median and p90 at mo
 from P-PI-FFFO-AG to the limit (where P-PI-FFFO-AG's own figure is finite), no worse than the
 best 2-DOF baseline, every stop settled, no rule broken, median and p90 overshoot at most the
 P-PI-FFFO's + 1 µm. Prints each candidate's figures with the bar beside them and which parts
-it misses. This only measures; nothing here is tuned on seed 0. About 3 minutes on two cores.
+it misses. This only measures; nothing here is tuned on seed 0. About a minute on two cores.
 """
 
 from __future__ import annotations
