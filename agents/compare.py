@@ -15,7 +15,7 @@ from presliding_env.oracle import has_stored_plans
 from .model_io import Agent, load_agent
 
 ZOO_DIR = Path(__file__).resolve().parent / "zoo"
-REFERENCE_CONTROLLERS = ("p-pi", "p-pi-fffo", "p-pi-fffo-ag", "p-pi-ag-2dof", "p-pi-ag-2dof-la")
+REFERENCE_CONTROLLERS = ("p-pi", "p-pi-fffo", "p-pi-fffo-ag", "p-pi-ag-2dof", "p-pi-ag-2dof-la", "p-pi-ag-2dof-id-dd")
 
 
 def zoo_models() -> list[Path]:

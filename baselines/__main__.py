@@ -11,21 +11,16 @@ from pathlib import Path
 from baselines.cli_args import name_list, parse_seeds
 from baselines.report import format_table, output_note, plot_settling_vs_distance, write_csv, write_json
 from presliding_env.benchmark import LIMIT, SUITES, add_normalised_scores, evaluate, summarize
+from presliding_env.control import CONTROLLERS as REGISTERED
 from presliding_env.oracle import has_stored_plans
 
 CONTROLLERS = ("p-pi", "pi-pi", "p-pi-fffo", "p-pi-fffo-ag")  # the default rows
-TWO_DOF_NAMES = (
-    "p-pi-2dof",
-    "p-pi-ag-2dof",
-    "p-pi-ag-2dof-id",
-    "p-pi-ag-2dof-la",
-    "p-pi-fffo-2dof",
-    "p-pi-fffo-ag-2dof",
-)
+# every registered reference controller (the 2-DOF family included) beyond the default rows
+MORE_NAMES = tuple(n for n in REGISTERED if n not in CONTROLLERS and n != "none")
 ILC_NAMES = ("p-pi-ilc", "p-pi-fffo-ilc")
 
 
-parse_controllers = name_list(CONTROLLERS + TWO_DOF_NAMES + ILC_NAMES, "controller(s)")
+parse_controllers = name_list(CONTROLLERS + MORE_NAMES + ILC_NAMES, "controller(s)")
 
 
 def progress_printer(label: str):

@@ -157,6 +157,8 @@ _STYLES = [
     ("#E69F00", ":", "P"),
     ("#56B4E9", ":", "X"),
     ("#999999", "-.", "*"),
+    ("#882255", "-.", "h"),
+    ("#117733", (0, (5, 1, 1, 1, 1, 1)), "p"),
 ]
 ECDF_FLOOR_S = 5e-4  # one sample: a stop settled at once is drawn here on the log axis
 ECDF_CEIL_S = 1.0

@@ -45,8 +45,9 @@ from .slots import pack_block
 
 
 @kernel
-def fffo_step(s, p, v_in: float) -> float:
-    """One FFFO sample; returns the friction estimate F̂ to add to the PI output."""
+def fffo_step(s, p, v_in: float, residual_tau_s: float) -> float:
+    """One FFFO sample; returns the friction estimate F̂ to add to the PI output
+    (``residual_tau_s``: the residual's low-pass time constant)."""
     ts = p[L.TS]
     fc, fs, vs, delta, k, b = p[L.NOM_FC], p[L.NOM_FS], p[L.NOM_VS], p[L.NOM_DELTA], p[L.NOM_K], p[L.NOM_B]
     # nominal model driven by the measured motion (input to eq. 18)
@@ -57,7 +58,7 @@ def fffo_step(s, p, v_in: float) -> float:
     s[L.FN_F] = f_nom
     accel = (s[L.V_MEAS] - s[L.V_MEAS_PREV]) / ts
     f_raw = s[L.U_APPLIED] - p[L.NOM_M] * accel - p[L.NOM_C] * s[L.V_MEAS] - f_nom  # eq. 18
-    f_res = lowpass(s[L.FO_RESID], f_raw, ts, p[L.NOM_F_TAU])
+    f_res = lowpass(s[L.FO_RESID], f_raw, ts, residual_tau_s)
     s[L.FO_RESID] = f_res
     # observer driven by the P-loop output (eqs. 19–21)
     dx_in = v_in * ts
@@ -202,7 +203,12 @@ def controller_step(s, p, x_ref: float, u_residual: float) -> float:
     ts = p[L.TS]
     ctrl = p[L.CTRL]
     u_max = p[L.U_MAX]
-    two_dof = ctrl != L.CTRL_NONE and p[L.TG_ACCEL] > 0.0
+    fallback = p[L.DD_ON] != 0.0
+    mode = 0.0  # delay fallback: 0 not known yet, 1 no delay, 2 delayed
+    if fallback:
+        mode = delay_read(s, p)
+    safe = mode == 2.0  # the delay-safe loop: FFFO, its own gains, no trajectory, no approach gain
+    two_dof = ctrl != L.CTRL_NONE and p[L.TG_ACCEL] > 0.0 and not safe
     w_ff = 0.0
     u_ff = 0.0
     if two_dof:
@@ -217,7 +223,7 @@ def controller_step(s, p, x_ref: float, u_residual: float) -> float:
     ev = 0.0
     v_clipped = False
     if ctrl != L.CTRL_NONE:
-        v_cmd = p[L.PGAIN] * e + s[L.INT_X]
+        v_cmd = (p[L.DD_P] if safe else p[L.PGAIN]) * e + s[L.INT_X]
         if two_dof:
             v_cmd += w_ff
         v_max = p[L.V_MAX]
@@ -229,14 +235,14 @@ def controller_step(s, p, x_ref: float, u_residual: float) -> float:
             v_clipped = True
         s[L.V_CMD] = v_cmd
         ev = v_cmd - s[L.V_MEAS]
-        u_base = p[L.KP] * ev + s[L.INT_V]
-        if ctrl == L.CTRL_FFFO:
-            u_base += fffo_step(s, p, v_cmd)
+        u_base = (p[L.DD_KP] if safe else p[L.KP]) * ev + s[L.INT_V]
+        if ctrl == L.CTRL_FFFO and (safe or not fallback):
+            u_base += fffo_step(s, p, v_cmd, p[L.DD_TAU] if safe else p[L.NOM_F_TAU])
         if two_dof:
             u_base += u_ff
         kv_ag = p[L.AG_KV]
         landing = two_dof and p[L.LD_MM] > 0.0 and s[L.LD_CREEP] != 0.0  # the short target creeps in
-        if kv_ag > 0.0 and (x_ref == s[L.X_REF_PREV] or landing):
+        if kv_ag > 0.0 and (mode == 1.0 or not fallback) and (x_ref == s[L.X_REF_PREV] or landing):
             lim = p[L.AG_LIMIT]
             u_base += min(lim, max(-lim, kv_ag * (p[L.AG_C] * e - s[L.V_MEAS])))
     s[L.U_BASE] = u_base
@@ -256,8 +262,43 @@ def controller_step(s, p, x_ref: float, u_residual: float) -> float:
         holding = x_ref == s[L.X_REF_PREV]
         if ctrl == L.CTRL_PIPI and holding and not (aw and (v_clipped or saturated) and e * u > 0.0):
             s[L.INT_X] += p[L.IGAIN] * e * ts
+    if fallback:
+        delay_arm(s, p, u, mode)
     s[L.X_REF_PREV] = x_ref
     return u
+
+
+@kernel
+def delay_read(s, p) -> float:
+    """Delay fallback, before the period's command: read the response to last period's
+    torque step, if one was armed (its displacement change over the undelayed ½·Δu/J·Ts²:
+    about 1 and more without delay, about 0 with it, as the step has not reached the plant),
+    and count the periods at rest.  Returns the mode (0 not known, 1 no delay, 2 delayed)."""
+    mode = s[L.DD_MODE]
+    if mode != 0.0:
+        return mode
+    dx = s[L.X_MEAS] - s[L.X_MEAS_PREV]
+    if s[L.DD_WAIT] != 0.0:
+        mode = 1.0 if (dx - s[L.DD_DX0]) / s[L.DD_EXPECT] >= p[L.DD_RATIO] else 2.0
+        s[L.DD_MODE] = mode
+        s[L.DD_WAIT] = 0.0
+    if abs(dx) > p[L.DD_REST_MM]:
+        s[L.DD_BUSY] = p[L.DD_REST_PERIODS]
+    elif s[L.DD_BUSY] > 0.0:
+        s[L.DD_BUSY] -= 1.0
+    return mode
+
+
+@kernel
+def delay_arm(s, p, u: float, mode: float) -> None:
+    """Delay fallback, after the period's command: arm the test on a torque step of at least
+    ``delay_step_nm`` from rest while the delay is not known yet."""
+    du = u - s[L.DD_UPREV]
+    if mode == 0.0 and s[L.DD_WAIT] == 0.0 and s[L.DD_BUSY] == 0.0 and abs(du) >= p[L.DD_STEP]:
+        s[L.DD_WAIT] = 1.0
+        s[L.DD_EXPECT] = 0.5 * du / p[L.FF_M] * p[L.TS] * p[L.TS]
+        s[L.DD_DX0] = s[L.X_MEAS] - s[L.X_MEAS_PREV]
+    s[L.DD_UPREV] = u
 
 
 # ---------------------------------------------------------------------------------------
@@ -309,9 +350,30 @@ class Controller:
         0, "2-DOF: while the reference moves, the trajectory chases it this many periods ahead (0: off)",
         low=0, high=1000,
     )  # fmt: skip
+    delay_fallback: bool = param(
+        False, "read a one-period computation delay off the first torque step from rest; on a delay run the "
+        "delay-safe FFFO loop (no trajectory, no approach gain), else the loop as configured without the FFFO; "
+        "no approach gain until then",
+    )  # fmt: skip
+    delay_step_nm: float = param(0.5, "... a commanded torque step of at least this qualifies", "Nm", low=0,
+                                 high=100, low_open=True)  # fmt: skip
+    delay_ratio: float = param(0.7, "... no delay if the next period's displacement change is at least this "
+                               "share of ½·Δu/J·Ts²", low=0, high=100, low_open=True)  # fmt: skip
+    delay_rest_mm: float = param(1.25e-3, "... at rest: the encoder moved at most this per period (4 counts)",
+                                 "mm", low=0, high=1)  # fmt: skip
+    delay_rest_periods: int = param(4, "... for this many periods before the step", low=1, high=10000)
+    delay_safe_kp: float = param(0.006, "... the delay-safe loop's velocity-loop kp", "Nm/(mm/s)", low=0, high=100)
+    delay_safe_p: float = param(50.0, "... its position gain", "1/s", low=0, high=1e5)
+    delay_safe_residual_filter_s: float = param(0.05, "... its FFFO residual filter", "s", low=0, high=1)
 
     def __post_init__(self) -> None:
         validate_fields(self)
+        if self.delay_fallback and (self.kind != L.CTRL_FFFO or self.ff_inertia <= 0.0):
+            raise ValueError(
+                f"{type(self).__name__}.delay_fallback=True needs the FFFO (its delay-safe loop; a p-pi-fffo "
+                f"controller) and ff_inertia > 0 (the undelayed response it compares with); got "
+                f"controller {self.name!r} and ff_inertia={self.ff_inertia!r}"
+            )
         if self.identify_inertia and (self.trajectory_accel_mm_s2 <= 0.0 or self.ff_inertia <= 0.0):
             raise ValueError(
                 f"{type(self).__name__}.identify_inertia=True needs the 2-DOF trajectory and feed-forward "
@@ -332,6 +394,7 @@ class Controller:
     def pack_into(self, params: np.ndarray) -> None:
         pack_block(L.PARAMS, "controller", self, params)
         pack_block(L.PARAMS, "two_dof", self, params)
+        pack_block(L.PARAMS, "delay_fallback", self, params)
 
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
@@ -612,6 +675,20 @@ class PPIAG2DOFLA(PPIAG2DOF):
 
 
 @dataclass(frozen=True)
+class PPIAG2DOFIDDD(PPIAG2DOFID, PPIFFFO):
+    """P-PI-AG-2DOF-ID that tells whether its drive computes one period late and, if so, runs
+    the delay-safe loop instead (``delay_fallback``): until the first commanded torque step of
+    0.5 Nm or more from rest, P-PI-AG-2DOF-ID without the approach gain; then, from the next
+    period's encoder response, either P-PI-AG-2DOF-ID (no delay) or, for the rest of the run,
+    P-PI-FFFO with kp 0.006, P 50 and a 50 ms residual filter, the setting that settled most
+    delayed stops of the training draws (docs/benchmark.md, "Delay fallback: P-PI-AG-2DOF-ID-DD")."""
+
+    name: ClassVar[str] = "p-pi-ag-2dof-id-dd"
+    kind: ClassVar[int] = L.CTRL_FFFO
+    delay_fallback: bool = True
+
+
+@dataclass(frozen=True)
 class PPIFFFO2DOF(PPIFFFO):
     """P-PI-FFFO with the 2-DOF trajectory and feed-forward of :class:`PPI2DOF`, without its
     Coulomb term (the observer carries the friction)."""
@@ -643,6 +720,7 @@ CONTROLLERS: dict[str, type[Controller]] = {
         PPIAG2DOF,
         PPIAG2DOFID,
         PPIAG2DOFLA,
+        PPIAG2DOFIDDD,
         PPIFFFO2DOF,
         PPIFFFOAG2DOF,
         NoController,

@@ -89,6 +89,15 @@ TG_R, TG_W, TG_A, TG_READY, LD_XREF, LD_DIR, LD_OFFSET, LD_CREEP, PV_AHEAD, PV_P
     "ID_AF",
     "ID_SF",
 )
+DD_MODE, DD_WAIT, DD_EXPECT, DD_DX0, DD_UPREV, DD_BUSY = STATE.block(
+    "delay_detection",  # delay fallback: the computation delay read off the first torque step from rest
+    "DD_MODE",  # 0 not known yet, 1 no delay (the loop as configured), 2 delayed (the delay-safe loop)
+    "DD_WAIT",  # 1.0 in the period after a qualifying torque step: its response is read now
+    "DD_EXPECT",  # the step's displacement change without delay, ½·Δu/J·Ts² [mm]
+    "DD_DX0",  # the encoder displacement of the step's own period [mm]
+    "DD_UPREV",  # the torque commanded in the previous period [Nm]
+    "DD_BUSY",  # periods the encoder must still stay at rest before a step qualifies
+)
 # FFFO: observer copy driven by the P-loop output, and nominal model driven by the encoder;
 # each 2SEP copy keeps its presliding memory (friction.twosep: z1, direction, travel, stack)
 PRESLIDING_MEMORY_DEPTH = 8  # reversal points the 2SEP presliding memory holds
@@ -149,6 +158,17 @@ TG_ACCEL, FF_M, FF_C, FF_FC, LD_MM, LD_TAU, ID_ON, ID_PRIOR, TG_PREVIEW = PARAMS
     ("ID_ON", "identify_inertia"),  # 1.0 = feed-forward and trajectory from the online estimate
     ("ID_PRIOR", "identify_prior_samples"),  # weight of the nominal model, in samples
     ("TG_PREVIEW", "trajectory_preview_periods"),  # the trajectory chases the reference this far ahead
+)
+DD_ON, DD_STEP, DD_RATIO, DD_REST_MM, DD_REST_PERIODS, DD_KP, DD_P, DD_TAU = PARAMS.block(
+    "delay_fallback",  # detect a one-period computation delay and fall back to a delay-safe loop (0 = off)
+    ("DD_ON", "delay_fallback"),  # 1.0 = on
+    ("DD_STEP", "delay_step_nm"),  # a torque step of at least this much qualifies [Nm]
+    ("DD_RATIO", "delay_ratio"),  # response over the undelayed one at or above this: no delay
+    ("DD_REST_MM", "delay_rest_mm"),  # "at rest": the encoder moved at most this much per period [mm]
+    ("DD_REST_PERIODS", "delay_rest_periods"),  # ... for this many periods before the step
+    ("DD_KP", "delay_safe_kp"),  # the delay-safe loop: velocity-loop kp [Nm/(mm/s)]
+    ("DD_P", "delay_safe_p"),  # ... position gain [1/s]
+    ("DD_TAU", "delay_safe_residual_filter_s"),  # ... FFFO residual filter [s]
 )
 NOM_M, NOM_C, NOM_F_TAU, NOM_FC, NOM_FS, NOM_VS, NOM_DELTA, NOM_K, NOM_B = PARAMS.block(
     "fffo",  # the observer's identified (nominal) model

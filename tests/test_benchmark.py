@@ -239,7 +239,7 @@ def test_one_period_of_delay_makes_the_approach_gain_rattle_the_motor_across_the
     assert tail({"controller": "p-pi-fffo", "kp": 0.005}, sc.sensors)[0] < 0.05  # 0.009 Nm
 
 
-@pytest.mark.parametrize("base", ["p-pi-ag-2dof-id", "p-pi-ag-2dof-la"])
+@pytest.mark.parametrize("base", ["p-pi-ag-2dof-id", "p-pi-ag-2dof-la", "p-pi-ag-2dof-id-dd"])
 def test_a_zero_residual_on_the_previewing_2dof_through_the_env_scores_as_the_controller(base):
     """The env hands P-PI-AG-2DOF-ID its 10-period and P-PI-AG-2DOF-LA its 40-period
     reference preview as the simulator does: a policy that adds nothing scores every `settle`

@@ -205,6 +205,47 @@ def test_a_20_ms_look_ahead_ends_the_paper_profiles_stops_with_the_reference():
     assert la["max_overshoot_mm"] <= fffo["median_overshoot_mm"] + 1e-3
 
 
+def test_the_delay_test_reads_every_robust_plant_it_tests_right_and_the_fallback_settles_them():
+    """P-PI-AG-2DOF-ID-DD on the `robust` plants of the training seed 1000 (one of the draws
+    its test and delay-safe loop were chosen on): every verdict is right (no delay or one
+    period late, against the drawn delay), only tiny moves from rest get none, and with the
+    fallback every stop settles where P-PI-AG-2DOF-ID leaves the delayed ones hunting
+    (measured: 34 of 36 verdicts, all right; 100 % settled against 67 %)."""
+    from presliding_env.benchmark import evaluate, make_suite, summarize
+    from presliding_env.simulate import simulate_batch
+
+    ctrl = pe.make_controller("p-pi-ag-2dof-id-dd")
+    scs = make_suite("robust", seed=1000)
+    trs = simulate_batch(
+        [s.reference for s in scs], ctrl, [s.axis for s in scs], [s.friction for s in scs],
+        [s.sensors for s in scs], seed=1000,
+    )  # fmt: skip
+    verdicts = [(sc.sensors.delay_steps, int(tr.final_state[L.DD_MODE])) for sc, tr in zip(scs, trs, strict=True)]
+    known = [(d, m) for d, m in verdicts if m != 0]
+    assert len(known) >= 0.9 * len(verdicts) and all(m == d + 1 for d, m in known), verdicts
+    assert {d for d, _ in known} == {0, 1}
+    rows = {r["controller"]: r for c in (ctrl, "p-pi-ag-2dof-id") for r in summarize(evaluate(c, scs, seeds=[1000]))}
+    assert rows["p-pi-ag-2dof-id-dd"]["fraction_settled"] == 1.0
+    assert rows["p-pi-ag-2dof-id"]["fraction_settled"] < 0.8
+
+
+def test_without_a_delay_the_fallback_runs_the_loop_it_wraps():
+    """On the nominal plant the test reads "no delay" at the move's first torque step and the
+    controller then is P-PI-AG-2DOF-ID: on a 3.8 mm move from rest the torques match from the
+    period after the verdict on, once the approach gain (held back until then) has had
+    nothing to do yet (it acts only while the reference holds)."""
+    ref = pe.settling_move(3.807, start_mm=100.0, hold_s=0.05)
+    dd = pe.simulate(ref, "p-pi-ag-2dof-id-dd", friction="2sep")
+    plain = pe.simulate(ref, "p-pi-ag-2dof-id", friction="2sep")
+    assert dd.final_state[L.DD_MODE] == 1.0
+    np.testing.assert_array_equal(dd.torque_nm, plain.torque_nm)
+
+
+def test_the_delay_fallback_needs_the_fffo_and_a_feed_forward_inertia():
+    with pytest.raises(ValueError, match="delay_fallback"):
+        pe.make_controller({"controller": "p-pi-ag-2dof-id", "delay_fallback": True})
+
+
 @pytest.mark.parametrize("scale", [1.0, 1.2, 0.8])
 def test_online_identification_finds_the_inertia_of_a_two_mass_axis(scale):
     """identify_inertia's least squares on the encoder, over one 3.8 mm move of P-PI-AG-2DOF on

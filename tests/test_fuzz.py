@@ -180,7 +180,15 @@ def test_hyperparameter_values_raise_a_config_error_or_build(key, value):
 @settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
     st.sampled_from(
-        ["p-pi-2dof", "p-pi-ag-2dof", "p-pi-ag-2dof-id", "p-pi-ag-2dof-la", "p-pi-fffo-2dof", "p-pi-fffo-ag-2dof"]
+        [
+            "p-pi-2dof",
+            "p-pi-ag-2dof",
+            "p-pi-ag-2dof-id",
+            "p-pi-ag-2dof-la",
+            "p-pi-ag-2dof-id-dd",
+            "p-pi-fffo-2dof",
+            "p-pi-fffo-ag-2dof",
+        ]
     ),
     st.floats(1.0, 1e8),
     st.floats(-150.0, 150.0).filter(lambda d: abs(d) > 1e-4),

@@ -20,8 +20,16 @@ from presliding_env.benchmark import LIMIT, evaluate, summarize
 
 SUITES = ("settle", "robust", "duty", "paper")
 BASE, FFFO = "p-pi-fffo-ag", "p-pi-fffo"
-TWO_DOF = ("p-pi-2dof", "p-pi-fffo-ag-2dof", "p-pi-ag-2dof", "p-pi-ag-2dof-id", "p-pi-ag-2dof-la")
-CANDIDATES = ("p-pi-fffo-ag", "p-pi-2dof", "p-pi-fffo-ag-2dof", "p-pi-ag-2dof", "p-pi-ag-2dof-id", "p-pi-ag-2dof-la")
+TWO_DOF = ("p-pi-2dof", "p-pi-fffo-ag-2dof", "p-pi-ag-2dof", "p-pi-ag-2dof-id", "p-pi-ag-2dof-la", "p-pi-ag-2dof-id-dd")
+CANDIDATES = (
+    "p-pi-fffo-ag",
+    "p-pi-2dof",
+    "p-pi-fffo-ag-2dof",
+    "p-pi-ag-2dof",
+    "p-pi-ag-2dof-id",
+    "p-pi-ag-2dof-la",
+    "p-pi-ag-2dof-id-dd",
+)
 
 
 def _ms(t: float) -> str:
