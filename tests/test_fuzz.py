@@ -210,3 +210,26 @@ def test_two_dof_controllers_simulate_finitely_and_the_trajectory_never_passes(n
         rs.append(b.state[L.TG_R])
     d = np.sign(distance)
     assert np.all(d * (np.array(rs) - ref.x_ref_mm) <= 1e-9)
+
+
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    st.integers(0, 1),
+    st.floats(-150.0, 150.0).filter(lambda d: abs(d) > 0.05),
+    st.sampled_from(list(pe.FRICTION_MODELS)),
+    st.floats(0.0, 0.04),
+    st.floats(0.8, 1.2),
+    st.floats(0.0, 3e-4),
+)
+def test_the_delay_test_is_never_wrong_and_the_fallback_stays_finite(delay, distance, model, gap, scale, noise):
+    """P-PI-AG-2DOF-ID-DD on a move from rest with any friction model, nut gap 0-40 µm,
+    inertia ±20 % and encoder noise, with or without one period of delay: a finite
+    trajectory, and a verdict, once given, names the drawn delay."""
+    from presliding_env import layout as L
+
+    axis = pe.AxisParams(backlash_mm=gap, motor_inertia=1.5e-5 * scale, table_inertia=1.6e-5 * scale)
+    sensors = pe.SensorParams(delay_steps=delay, noise_std_mm=noise)
+    ref = pe.settling_move(distance, start_mm=200.0, hold_s=0.1)
+    tr = pe.simulate(ref, "p-pi-ag-2dof-id-dd", axis=axis, friction=model, sensors=sensors, seed=3)
+    assert np.all(np.isfinite(tr.data))
+    assert tr.final_state[L.DD_MODE] in (0.0, delay + 1.0)
