@@ -209,6 +209,24 @@ def _controller_name(c: Any) -> str:
     return getattr(c, "name", type(c).__name__)
 
 
+def simulate_scenarios(
+    scenarios: Sequence[Scenario], controller: Any, seed: int = 0, residuals_nm: Any = None
+) -> list[Trajectory]:
+    """Each scenario's reference on its own plant and sensors, in one numba batch:
+    ``simulate_batch`` with the scenarios' references, axes, frictions and sensors
+    (``controller``: a name, instance or dict, or one per scenario)."""
+    scenarios = list(scenarios)
+    return simulate_batch(
+        [sc.reference for sc in scenarios],
+        controller,
+        [sc.axis for sc in scenarios],
+        [sc.friction for sc in scenarios],
+        [sc.sensors for sc in scenarios],
+        seed=seed,
+        residuals_nm=residuals_nm,
+    )
+
+
 def evaluate(
     policy_or_controller: Any,
     suite: str | Sequence[Scenario] = "settle",
@@ -274,15 +292,7 @@ def evaluate(
                 ctrl, extra = make_controller("none"), {"privileged": True}
             else:
                 ctrl, residuals, extra = make_controller(policy_or_controller), None, None
-            trs = simulate_batch(
-                [sc.reference for sc in scenarios],
-                ctrl,
-                [sc.axis for sc in scenarios],
-                [sc.friction for sc in scenarios],
-                [sc.sensors for sc in scenarios],
-                seed=seed,
-                residuals_nm=residuals,
-            )
+            trs = simulate_scenarios(scenarios, ctrl, seed, residuals_nm=residuals)
             for sc, tr in zip(scenarios, trs, strict=True):
                 records += _records_from_trajectory(cname, sc, seed, tr, extra)
         if progress:

@@ -36,23 +36,15 @@ def reference_digests(
     controllers: tuple[str, ...] = DIGEST_CONTROLLERS, suites: tuple[str, ...] = DIGEST_SUITES, seed: int = 0
 ) -> dict[str, dict[str, str]]:
     """``{suite: {controller: digest}}`` of the reduced suites (the full ``paper`` profile)."""
-    from .benchmark import make_suite
+    from .benchmark import make_suite, simulate_scenarios
     from .control import make_controller
-    from .simulate import simulate_batch
 
     out: dict[str, dict[str, str]] = {}
     for suite in suites:
         scenarios = make_suite(suite, seed, "reduced")
         out[suite] = {}
         for c in controllers:
-            trs = simulate_batch(
-                [sc.reference for sc in scenarios],
-                make_controller(c),
-                [sc.axis for sc in scenarios],
-                [sc.friction for sc in scenarios],
-                [sc.sensors for sc in scenarios],
-                seed=seed,
-            )
+            trs = simulate_scenarios(scenarios, make_controller(c), seed)
             out[suite][c] = trajectory_digest(trs)
     return out
 

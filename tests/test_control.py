@@ -211,15 +211,11 @@ def test_the_delay_test_reads_every_robust_plant_it_tests_right_and_the_fallback
     period late, against the drawn delay), only tiny moves from rest get none, and with the
     fallback every stop settles where P-PI-AG-2DOF-ID leaves the delayed ones hunting
     (measured: 34 of 36 verdicts, all right; 100 % settled against 67 %)."""
-    from presliding_env.benchmark import evaluate, make_suite, summarize
-    from presliding_env.simulate import simulate_batch
+    from presliding_env.benchmark import evaluate, make_suite, simulate_scenarios, summarize
 
     ctrl = pe.make_controller("p-pi-ag-2dof-id-dd")
     scs = make_suite("robust", seed=1000)
-    trs = simulate_batch(
-        [s.reference for s in scs], ctrl, [s.axis for s in scs], [s.friction for s in scs],
-        [s.sensors for s in scs], seed=1000,
-    )  # fmt: skip
+    trs = simulate_scenarios(scs, ctrl, 1000)
     verdicts = [(sc.sensors.delay_steps, int(tr.final_state[L.DD_MODE])) for sc, tr in zip(scs, trs, strict=True)]
     known = [(d, m) for d, m in verdicts if m != 0]
     assert len(known) >= 0.9 * len(verdicts) and all(m == d + 1 for d, m in known), verdicts

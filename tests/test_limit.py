@@ -22,6 +22,7 @@ from presliding_env.benchmark import (
     evaluate,
     make_suite,
     normalised_score,
+    simulate_scenarios,
     summarize,
 )
 from presliding_env.friction import make_friction
@@ -29,14 +30,11 @@ from presliding_env.metrics import BAND_MM
 from presliding_env.oracle import has_stored_plans, plan_scenario, rollout
 from presliding_env.params import AxisParams, SensorParams
 from presliding_env.references import settling_move
-from presliding_env.simulate import prepare, simulate_batch
+from presliding_env.simulate import prepare
 
 
 def _replay(scenarios, plans, seed=0):
-    return simulate_batch(
-        [s.reference for s in scenarios], "none", [s.axis for s in scenarios], [s.friction for s in scenarios],
-        [s.sensors for s in scenarios], seed=seed, residuals_nm=plans,
-    )  # fmt: skip
+    return simulate_scenarios(scenarios, "none", seed, residuals_nm=plans)
 
 
 def test_a_plan_replays_as_planned_with_and_without_a_computation_delay():

@@ -26,10 +26,9 @@ import collections
 
 import numpy as np
 
-from presliding_env.benchmark import make_suite
+from presliding_env.benchmark import make_suite, simulate_scenarios
 from presliding_env.control import make_controller
 from presliding_env.params import AxisParams, SensorParams
-from presliding_env.simulate import simulate_batch
 
 SEEDS = (1000, 1001, 1002)
 TS = 5e-4
@@ -71,10 +70,7 @@ def _runs(suite: str):
     ctrl = make_controller("p-pi-ag-2dof-id")
     for seed in SEEDS:
         scs = make_suite(suite, seed=seed)
-        trs = simulate_batch(
-            [s.reference for s in scs], ctrl, [s.axis for s in scs], [s.friction for s in scs],
-            [s.sensors for s in scs], seed=seed,
-        )  # fmt: skip
+        trs = simulate_scenarios(scs, ctrl, seed)
         for sc, tr in zip(scs, trs, strict=True):
             u_cmd = tr.torque_nm.copy()  # the applied torque ...
             if sc.sensors.delay_steps:  # ... is the command of one period before

@@ -21,10 +21,9 @@ import itertools
 import math
 
 from presliding_env import layout as L
-from presliding_env.benchmark import delay_of, evaluate, make_suite, summarize
+from presliding_env.benchmark import delay_of, evaluate, make_suite, simulate_scenarios, summarize
 from presliding_env.control import make_controller
 from presliding_env.params import SensorParams
-from presliding_env.simulate import simulate_batch
 
 SEEDS = (1000, 1001, 1002)
 COUNTS = (2, 3, 4, 6)
@@ -44,10 +43,7 @@ def verdicts(spec: dict) -> dict[str, collections.Counter]:
         tally: collections.Counter = collections.Counter()
         for seed in SEEDS:
             scs = make_suite(suite, seed=seed)
-            trs = simulate_batch(
-                [s.reference for s in scs], ctrl, [s.axis for s in scs], [s.friction for s in scs],
-                [s.sensors for s in scs], seed=seed,
-            )  # fmt: skip
+            trs = simulate_scenarios(scs, ctrl, seed)
             for sc, tr in zip(scs, trs, strict=True):
                 tally[(sc.sensors.delay_steps, int(tr.final_state[L.DD_MODE]))] += 1
         out[suite] = tally

@@ -19,9 +19,8 @@ import argparse
 
 import numpy as np
 
-from presliding_env.benchmark import _records_from_trajectory, evaluate, make_suite, summarize
+from presliding_env.benchmark import _records_from_trajectory, evaluate, make_suite, simulate_scenarios, summarize
 from presliding_env.control import make_controller
-from presliding_env.simulate import simulate_batch
 
 TRAIN_SEED = 1000
 TAIL = 400  # the last 200 ms of each stop's window [periods]
@@ -84,10 +83,7 @@ def _summary(name, scenarios, trs) -> dict:
 
 
 def _run(spec, scenarios, seed: int = TRAIN_SEED):
-    return simulate_batch(
-        [sc.reference for sc in scenarios], make_controller(spec), [sc.axis for sc in scenarios],
-        [sc.friction for sc in scenarios], [sc.sensors for sc in scenarios], seed=seed,
-    )  # fmt: skip
+    return simulate_scenarios(scenarios, make_controller(spec), seed)
 
 
 def delay_safe_table() -> None:

@@ -16,9 +16,8 @@ import argparse
 import math
 import re
 
-from presliding_env.benchmark import _records_from_trajectory, evaluate, make_suite, summarize
+from presliding_env.benchmark import _records_from_trajectory, evaluate, make_suite, simulate_scenarios, summarize
 from presliding_env.control import make_controller
-from presliding_env.simulate import simulate_batch
 
 SEEDS = (1000, 1001, 1002)
 PRIORS = (1.0, 4.0, 16.0, 64.0)
@@ -46,10 +45,7 @@ def robust_cells(spec: dict, true_plant: bool = False) -> list[str]:
     for seed in SEEDS:
         scs = make_suite("robust", seed)
         ctrls = [make_controller(_true_plant(sc, spec) if true_plant else spec) for sc in scs]
-        trs = simulate_batch(
-            [sc.reference for sc in scs], ctrls, [sc.axis for sc in scs], [sc.friction for sc in scs],
-            [sc.sensors for sc in scs], seed=seed,
-        )  # fmt: skip
+        trs = simulate_scenarios(scs, ctrls, seed)
         for sc, tr in zip(scs, trs, strict=True):
             groups[sc.sensors.delay_steps] += _records_from_trajectory("x", sc, seed, tr)
     return [_cell(summarize(groups[d])[0]) for d in (0, 1)]
