@@ -156,12 +156,28 @@ def parse_ratios(text: str) -> list[float]:
     return values
 
 
+class _NamesFormatter(argparse.HelpFormatter):
+    """Help text wrapped at spaces only, so controller names such as p-pi-ag-2dof-id-dd stay whole."""
+
+    def _split_lines(self, text: str, width: int) -> list[str]:
+        import textwrap
+
+        return textwrap.wrap(" ".join(text.split()), width, break_on_hyphens=False)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m baselines", description=__doc__)
     sub = p.add_subparsers(dest="command", required=True)
-    b = sub.add_parser("benchmark", help="settling benchmark of the reference controllers")
+    b = sub.add_parser(
+        "benchmark", help="settling benchmark of the reference controllers", formatter_class=_NamesFormatter
+    )
     b.add_argument("--suite", choices=SUITES, default="settle", help="scenario suite (default settle)")
-    b.add_argument("--controllers", type=parse_controllers, default=list(CONTROLLERS), help="comma list")
+    b.add_argument(
+        "--controllers",
+        type=parse_controllers,
+        default=list(CONTROLLERS),
+        help=f"comma list (default {','.join(CONTROLLERS)}) of {', '.join(CONTROLLERS + MORE_NAMES + ILC_NAMES)}",
+    )
     b.add_argument("--seeds", type=parse_seeds, default=[0], help="e.g. 0-4 or 0,3 (default 0)")
     b.add_argument("--size", choices=("full", "reduced"), default="full", help="reduced: fewer distances")
     b.add_argument(
