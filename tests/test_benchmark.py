@@ -221,13 +221,12 @@ def test_one_period_of_delay_makes_the_approach_gain_rattle_the_motor_across_the
     settles quietly, and so does P-PI-FFFO with half the velocity gain on the delayed plant."""
     from dataclasses import replace
 
-    from presliding_env.control import make_controller
-    from presliding_env.simulate import simulate_batch
+    from presliding_env.benchmark import simulate_scenarios
 
     sc = next(s for s in make_suite("robust", 1000, size="reduced") if s.sensors.delay_steps == 1)
 
     def tail(spec, sensors):
-        tr = simulate_batch([sc.reference], make_controller(spec), [sc.axis], [sc.friction], [sensors], seed=1000)[0]
+        tr = simulate_scenarios([replace(sc, sensors=sensors)], spec, 1000)[0]
         u, rel = tr.torque_nm[-400:], (tr.x_table_mm - tr.x_motor_mm)[-400:]
         freq = np.fft.rfftfreq(len(u), sc.axis.control_period_s)[np.abs(np.fft.rfft(u - u.mean())).argmax()]
         return u.std(), freq, np.ptp(rel)
@@ -241,10 +240,10 @@ def test_one_period_of_delay_makes_the_approach_gain_rattle_the_motor_across_the
 
 @pytest.mark.parametrize("base", ["p-pi-ag-2dof-id", "p-pi-ag-2dof-la", "p-pi-ag-2dof-id-dd"])
 def test_a_zero_residual_on_the_previewing_2dof_through_the_env_scores_as_the_controller(base):
-    """The env hands P-PI-AG-2DOF-ID its 10-period and P-PI-AG-2DOF-LA its 40-period
-    reference preview as the simulator does: a policy that adds nothing scores every `settle`
-    move exactly as the controller itself (a noiseless suite, so the two noise streams do not
-    enter)."""
+    """The env hands P-PI-AG-2DOF-ID (and -ID-DD) its 10-period and P-PI-AG-2DOF-LA its
+    40-period reference preview as the simulator does: a policy that adds nothing scores every
+    `settle` move exactly as the controller itself (a noiseless suite, so the two noise streams
+    do not enter)."""
 
     class Zero:
         env_kwargs = {"base_controller": base}
