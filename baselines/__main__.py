@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import textwrap
 import time
 from pathlib import Path
 
@@ -160,8 +161,6 @@ class _NamesFormatter(argparse.HelpFormatter):
     """Help text wrapped at spaces only, so controller names such as p-pi-ag-2dof-id-dd stay whole."""
 
     def _split_lines(self, text: str, width: int) -> list[str]:
-        import textwrap
-
         return textwrap.wrap(" ".join(text.split()), width, break_on_hyphens=False)
 
 
