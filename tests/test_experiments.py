@@ -19,6 +19,7 @@ def test_there_are_experiment_scripts():
 
 @pytest.mark.parametrize("path", SCRIPTS, ids=lambda p: p.name)
 def test_an_experiment_script_imports_has_help_and_is_named_in_the_docs(path, capsys, monkeypatch):
+    monkeypatch.syspath_prepend(str(path.parent))  # as `python docs/experiments/x.py` has it: siblings import
     spec = importlib.util.spec_from_file_location(f"experiment_{path.stem}", path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)  # module level: imports and constants only

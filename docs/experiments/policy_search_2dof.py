@@ -37,21 +37,24 @@ SPACE = [  # name, low, high, log scale
 ]  # fmt: skip
 
 
-def _unit(name: str, value: float) -> float:
-    _, lo, hi, log = next(s for s in SPACE if s[0] == name)
+def _unit(space: list, name: str, value: float) -> float:
+    _, lo, hi, log = next(s for s in space if s[0] == name)
     return (math.log(value / lo) / math.log(hi / lo)) if log else (value - lo) / (hi - lo)
 
 
-def decode(z: np.ndarray) -> dict[str, float]:
+def decode(z: np.ndarray, space: list = SPACE) -> dict[str, float]:
+    """CMA-ES's unbounded coordinates → parameters: a logistic squash into each range (log
+    scale where marked)."""
     out = {}
-    for (name, lo, hi, log), zi in zip(SPACE, z, strict=True):
+    for (name, lo, hi, log), zi in zip(space, z, strict=True):
         t = 1.0 / (1.0 + math.exp(-zi))
         out[name] = lo * (hi / lo) ** t if log else lo + t * (hi - lo)
     return out
 
 
-def encode(d: dict[str, float]) -> np.ndarray:
-    t = np.clip([_unit(name, d[name]) for name, *_ in SPACE], 1e-3, 1 - 1e-3)
+def encode(d: dict[str, float], space: list = SPACE) -> np.ndarray:
+    """The inverse of :func:`decode` (values at a range's end are pulled just inside it)."""
+    t = np.clip([_unit(space, name, d[name]) for name, *_ in space], 1e-3, 1 - 1e-3)
     return np.log(t / (1 - t))
 
 
