@@ -1,0 +1,159 @@
+"""Policy search over the look-ahead, online-identifying, delay-testing 2-DOF structure by
+CMA-ES on training draws (the experiment behind docs/agents.md, "Policy search over the
+look-ahead and delay-test structure").
+
+    python docs/experiments/policy_search_la_dd.py --seed 0 --generations 25 --out runs/search-la-dd-0
+
+The structure is P-PI-AG-2DOF-ID-DD with a trajectory look-ahead (what P-PI-AG-2DOF-LA adds):
+thirteen parameters (trajectory share and look-ahead, landing offset and time constant, approach
+gain kv, c and limit, velocity-loop kp, position gain P, the delay-safe loop's kp, P and
+residual filter, and the online identification's prior weight: 1e5 samples is none), squashed
+into ranges around the defaults and started at the combination of the two baselines (share
+0.6, look-ahead 40). Recipe seed k scores each candidate on the reduced `settle`, `duty`,
+`robust` and `paper` suites of the training seeds 1000 + 2k and 1001 + 2k (never the
+benchmark's seed 0): per suite median + p90/2 [ms] ("never" counts as 600 ms), 2000 per unit
+of unsettled fraction, 30 per rule break, 60 per ms by which the median or p90 is slower than
+the best 2-DOF baseline's on the same draws, and penalties for median / p90 overshoot above the
+P-PI-FFFO's own + 1 µm there (the parts of issue 22's bar). Writes the best parameters and the
+controller they make to ``--out``/best.json; ``--evaluate SEED`` measures that controller on
+SEED's full suites. About 9 min on two cores for 25 generations; needs the ``limit`` extra
+(cmaes). Score a result against the bar with ``half_gap_scorecard.py --searched``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+from cmaes import CMA
+from policy_search_2dof import decode, encode
+
+from presliding_env.benchmark import evaluate, summarize
+from presliding_env.control import PPIAG2DOFIDDD, make_controller, two_dof_accel
+
+SUITES = ("settle", "duty", "robust", "paper")
+TIMES = ("median_settling_time_s", "p90_settling_time_s")
+TWO_DOF = ("p-pi-2dof", "p-pi-fffo-ag-2dof", "p-pi-ag-2dof", "p-pi-ag-2dof-id", "p-pi-ag-2dof-la", "p-pi-ag-2dof-id-dd")
+SPACE = [  # name, low, high, log scale
+    ("share", 0.3, 0.9, False), ("look_ahead", 10.0, 60.0, False),
+    ("landing_offset_mm", 0.001, 0.02, True), ("landing_tau_s", 0.002, 0.05, True),
+    ("approach_kv", 0.005, 0.05, True), ("approach_c", 100.0, 1500.0, True), ("approach_limit_nm", 0.05, 0.6, True),
+    ("kp", 0.005, 0.03, True), ("p", 40.0, 300.0, True),
+    ("delay_safe_kp", 0.003, 0.012, True), ("delay_safe_p", 25.0, 150.0, True),
+    ("delay_safe_residual_filter_s", 0.01, 0.2, True), ("identify_prior_samples", 1.0, 1e5, True),
+]  # fmt: skip
+START = {
+    "share": 0.6, "look_ahead": 40.0, "landing_offset_mm": 0.009, "landing_tau_s": 0.01, "approach_kv": 0.0175,
+    "approach_c": 400.0, "approach_limit_nm": 0.2, "kp": 0.01, "p": 100.0, "delay_safe_kp": 0.006,
+    "delay_safe_p": 50.0, "delay_safe_residual_filter_s": 0.05, "identify_prior_samples": 1.0,
+}  # fmt: skip
+
+
+def controller(d: dict[str, float]) -> PPIAG2DOFIDDD:
+    """The structure at one point of the search space."""
+    rest = {k: v for k, v in d.items() if k not in ("share", "look_ahead")}
+    return dataclasses.replace(
+        PPIAG2DOFIDDD(),
+        trajectory_accel_mm_s2=two_dof_accel(share=d["share"]),
+        trajectory_preview_periods=int(round(d["look_ahead"])),
+        **rest,
+    )
+
+
+def summaries(ctrl: Any, seeds: list[int], size: str = "reduced") -> dict[str, dict]:
+    return {s: summarize(evaluate(ctrl, s, seeds, size=size))[0] for s in SUITES}
+
+
+def best_2dof(seeds: list[int]) -> dict[str, dict[str, float]]:
+    """Per suite, the best median and p90 [s] of the 2-DOF baselines on these draws."""
+    rows = [summaries(name, seeds) for name in TWO_DOF]
+    return {s: {q: min(r[s][q] for r in rows) for q in TIMES} for s in SUITES}
+
+
+def cost(summ: dict[str, dict], fffo: dict[str, dict], best: dict[str, dict[str, float]]) -> float:
+    j = 0.0
+    for s, r in summ.items():
+        j += 1e3 * min(r["median_settling_time_s"], 0.6) + 0.5e3 * min(r["p90_settling_time_s"], 0.6)
+        j += 2000.0 * (1.0 - r["fraction_settled"]) + 30.0 * r["rule_breaks"]
+        j += sum(60e3 * max(0.0, min(r[q], 0.6) - min(best[s][q], 0.6)) for q in TIMES)
+        j += 5e3 * max(0.0, r["median_overshoot_mm"] - fffo[s]["median_overshoot_mm"] - 1e-3)
+        j += 2e3 * max(0.0, r["p90_overshoot_mm"] - fffo[s]["p90_overshoot_mm"] - 1e-3)
+    return j
+
+
+def row(summ: dict[str, dict]) -> str:
+    return " | ".join(
+        f"{s} {r['median_settling_time_s'] * 1e3:.1f}/{r['p90_settling_time_s'] * 1e3:.1f} ms "
+        f"{100 * r['fraction_settled']:.0f}% {r['rule_breaks']}br ov {r['median_overshoot_mm'] * 1e3:.1f}"
+        f"/{r['p90_overshoot_mm'] * 1e3:.1f} µm"
+        for s, r in summ.items()
+    )
+
+
+def search(seed: int, generations: int, population: int, out: Path) -> dict[str, Any]:
+    seeds = [1000 + 2 * seed, 1001 + 2 * seed]
+    fffo, bar = summaries("p-pi-fffo", seeds), best_2dof(seeds)
+
+    def score(summ: dict[str, dict]) -> float:
+        return cost(summ, fffo, bar)
+
+    for name in ("p-pi-fffo", "p-pi-ag-2dof-la", "p-pi-ag-2dof-id-dd"):
+        summ = fffo if name == "p-pi-fffo" else summaries(name, seeds)
+        print(f"{name:20s} {row(summ)}  cost {score(summ):.1f}", flush=True)
+    start_summ = summaries(controller(START), seeds)
+    best: tuple[float, dict, dict] = (score(start_summ), START, start_summ)
+    print(f"{'start':20s} {row(start_summ)}  cost {best[0]:.1f}", flush=True)
+    opt = CMA(mean=encode(START, SPACE), sigma=0.5, seed=seed, population_size=population)
+    t0 = time.time()
+    for g in range(generations):
+        told = []
+        for _ in range(opt.population_size):
+            z = opt.ask()
+            d = decode(z, SPACE)
+            summ = summaries(controller(d), seeds)
+            c = score(summ)
+            told.append((z, c))
+            if c < best[0]:
+                best = (c, d, summ)
+        opt.tell(told)
+        print(f"generation {g}: {time.time() - t0:.0f} s, best cost {best[0]:.1f}  {row(best[2])}", flush=True)
+    result = {
+        "recipe_seed": seed,
+        "training_seeds": seeds,
+        "generations": generations,
+        "population": population,
+        "wall_s": round(time.time() - t0, 1),
+        "cost": best[0],
+        "parameters": best[1],
+        "controller": controller(best[1]).to_dict(),
+        "training_summary": best[2],
+    }
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "best.json").write_text(json.dumps(result, indent=1, default=float))
+    print("best parameters", json.dumps(best[1]))
+    print(f"wrote {out / 'best.json'}")
+    return result
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--seed", type=int, default=0, help="recipe seed: CMA-ES seed and training draws")
+    ap.add_argument("--generations", type=int, default=25)
+    ap.add_argument("--population", type=int, default=12)
+    ap.add_argument("--out", type=Path, default=Path("runs/search-la-dd"))
+    ap.add_argument("--evaluate", type=int, metavar="SEED", help="measure --out's best.json on this seed's full suites")
+    args = ap.parse_args()
+    if args.evaluate is None:
+        search(args.seed, args.generations, args.population, args.out)
+        return
+    best = json.loads((args.out / "best.json").read_text())
+    summ = summaries(make_controller(best["controller"]), [args.evaluate], size="full")
+    print(f"recipe seed {best['recipe_seed']} on seed {args.evaluate}: {row(summ)}")
+
+
+if __name__ == "__main__":
+    main()
