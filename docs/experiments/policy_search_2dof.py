@@ -19,6 +19,7 @@ import argparse
 import json
 import math
 import time
+from collections.abc import Callable
 
 import numpy as np
 from cmaes import CMA
@@ -56,6 +57,37 @@ def encode(d: dict[str, float], space: list = SPACE) -> np.ndarray:
     """The inverse of :func:`decode` (values at a range's end are pulled just inside it)."""
     t = np.clip([_unit(space, name, d[name]) for name, *_ in space], 1e-3, 1 - 1e-3)
     return np.log(t / (1 - t))
+
+
+def cma_minimise(
+    start: dict[str, float],
+    space: list,
+    objective: Callable[[dict[str, float]], tuple[float, dict]],
+    generations: int,
+    seed: int,
+    population: int,
+    sigma: float,
+    best: tuple[float, dict, dict] | None = None,
+    describe: Callable[[dict], str] = lambda summ: "",
+) -> tuple[float, dict, dict]:
+    """CMA-ES from ``start`` over ``space``: ``objective(point)`` → (cost, its summaries);
+    prints the best cost after each generation (and ``describe`` of its summaries); returns
+    the best (cost, point, summaries) seen, ``best`` included."""
+    opt = CMA(mean=encode(start, space), sigma=sigma, seed=seed, population_size=population)
+    best = best or (math.inf, start, {})
+    t0 = time.time()
+    for g in range(generations):
+        told = []
+        for _ in range(opt.population_size):
+            z = opt.ask()
+            d = decode(z, space)
+            c, summ = objective(d)
+            told.append((z, c))
+            if c < best[0]:
+                best = (c, d, summ)
+        opt.tell(told)
+        print(f"generation {g}: {time.time() - t0:.0f} s, best cost {best[0]:.1f}{describe(best[2])}", flush=True)
+    return best
 
 
 def controller(d: dict[str, float]) -> PPIFFFOAG2DOF:
@@ -107,21 +139,12 @@ def main() -> None:
     names = ("kp", "ki", "p", "approach_kv", "approach_c", "approach_limit_nm", "residual_filter_s")
     start = {n: getattr(d0, n) for n in names}
     start.update(share=0.4, ff_scale=1.0)
-    opt = CMA(mean=encode(start), sigma=0.6, seed=args.seed, population_size=10)
-    best: tuple[float, dict, dict] = (math.inf, start, {})
-    t0 = time.time()
-    for g in range(args.generations):
-        told = []
-        for _ in range(opt.population_size):
-            z = opt.ask()
-            d = decode(z)
-            summ = summaries(controller(d))
-            c = cost(summ)
-            told.append((z, c))
-            if c < best[0]:
-                best = (c, d, summ)
-        opt.tell(told)
-        print(f"generation {g}: {time.time() - t0:.0f} s, best cost {best[0]:.1f}", flush=True)
+
+    def objective(d: dict[str, float]) -> tuple[float, dict]:
+        summ = summaries(controller(d))
+        return cost(summ), summ
+
+    best = cma_minimise(start, SPACE, objective, args.generations, args.seed, population=10, sigma=0.6)
     print("best parameters", json.dumps(best[1]))
     print(f"best {row(best[2])}  cost {best[0]:.1f}")
 

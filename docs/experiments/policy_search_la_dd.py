@@ -29,8 +29,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from cmaes import CMA
-from policy_search_2dof import decode, encode
+from policy_search_2dof import cma_minimise
 
 from presliding_env.benchmark import evaluate, summarize
 from presliding_env.control import PPIAG2DOFIDDD, make_controller, two_dof_accel
@@ -107,20 +106,14 @@ def search(seed: int, generations: int, population: int, out: Path) -> dict[str,
     start_summ = summaries(controller(START), seeds)
     best: tuple[float, dict, dict] = (score(start_summ), START, start_summ)
     print(f"{'start':20s} {row(start_summ)}  cost {best[0]:.1f}", flush=True)
-    opt = CMA(mean=encode(START, SPACE), sigma=0.5, seed=seed, population_size=population)
     t0 = time.time()
-    for g in range(generations):
-        told = []
-        for _ in range(opt.population_size):
-            z = opt.ask()
-            d = decode(z, SPACE)
-            summ = summaries(controller(d), seeds)
-            c = score(summ)
-            told.append((z, c))
-            if c < best[0]:
-                best = (c, d, summ)
-        opt.tell(told)
-        print(f"generation {g}: {time.time() - t0:.0f} s, best cost {best[0]:.1f}  {row(best[2])}", flush=True)
+
+    def objective(d: dict[str, float]) -> tuple[float, dict]:
+        summ = summaries(controller(d), seeds)
+        return score(summ), summ
+
+    best = cma_minimise(START, SPACE, objective, generations, seed, population, sigma=0.5, best=best,
+                        describe=lambda summ: f"  {row(summ)}")  # fmt: skip
     result = {
         "recipe_seed": seed,
         "training_seeds": seeds,
