@@ -84,7 +84,7 @@ def main() -> None:
     searched = {}
     for folder in args.searched:
         found = json.loads((folder / "best.json").read_text())
-        searched[f"search-la-dd-{found['recipe_seed']}"] = make_controller(found["controller"])
+        searched[folder.name] = make_controller(found["controller"])
     agents = []
     if args.models:
         import torch

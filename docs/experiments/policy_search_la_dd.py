@@ -5,19 +5,20 @@ look-ahead and delay-test structure").
     python docs/experiments/policy_search_la_dd.py --seed 0 --generations 25 --out runs/search-la-dd-0
 
 The structure is P-PI-AG-2DOF-ID-DD with a trajectory look-ahead (what P-PI-AG-2DOF-LA adds):
-thirteen parameters (trajectory share and look-ahead, landing offset and time constant, approach
-gain kv, c and limit, velocity-loop kp, position gain P, the delay-safe loop's kp, P and
-residual filter, and the online identification's prior weight: 1e5 samples is none), squashed
-into ranges around the defaults and started at the combination of the two baselines (share
-0.6, look-ahead 40). Recipe seed k scores each candidate on the reduced `settle`, `duty`,
-`robust` and `paper` suites of the training seeds 1000 + 2k and 1001 + 2k (never the
-benchmark's seed 0): per suite median + p90/2 [ms] ("never" counts as 600 ms), 2000 per unit
-of unsettled fraction, 30 per rule break, 60 per ms by which the median or p90 is slower than
-the best 2-DOF baseline's on the same draws, and penalties for median / p90 overshoot above the
-P-PI-FFFO's own + 1 µm there (the parts of issue 22's bar). Writes the best parameters and the
-controller they make to ``--out``/best.json; ``--evaluate SEED`` measures that controller on
-SEED's full suites. About 9 min on two cores for 25 generations; needs the ``limit`` extra
-(cmaes). Score a result against the bar with ``half_gap_scorecard.py --searched``.
+thirteen parameters (trajectory share and look-ahead, landing offset and time constant,
+approach gain kv, c and limit, velocity-loop kp, position gain P, the delay-safe loop's kp, P
+and residual filter, and the online identification's prior weight; ``--no-identify``: the
+twelve without the identification), squashed into ranges around the defaults and started at the
+combination of the two baselines (share 0.6, look-ahead 40). Recipe seed k scores each
+candidate on the reduced `settle`, `duty`, `robust` and `paper` suites of the training seeds
+1000 + 2k and 1001 + 2k (never the benchmark's seed 0): per suite median + p90/2 [ms] ("never"
+counts as 600 ms), 2000 per unit of unsettled fraction, 30 per rule break, 60 per ms by which
+the median or p90 is slower than the best 2-DOF baseline's on the same draws, and penalties for
+median / p90 overshoot above the P-PI-FFFO's own + 1 µm there (the parts of issue 22's bar).
+Writes the best parameters and the controller they make to ``--out``/best.json; ``--evaluate
+SEED`` measures that controller on SEED's full suites. About 9 min on two cores for 25
+generations; needs the ``limit`` extra (cmaes). Score a result against the bar with
+``half_gap_scorecard.py --searched``.
 """
 
 from __future__ import annotations
@@ -53,12 +54,14 @@ START = {
 
 
 def controller(d: dict[str, float]) -> PPIAG2DOFIDDD:
-    """The structure at one point of the search space."""
+    """The structure at one point of the search space (without ``identify_prior_samples``
+    in it: no online identification)."""
     rest = {k: v for k, v in d.items() if k not in ("share", "look_ahead")}
     return dataclasses.replace(
         PPIAG2DOFIDDD(),
         trajectory_accel_mm_s2=two_dof_accel(share=d["share"]),
         trajectory_preview_periods=int(round(d["look_ahead"])),
+        identify_inertia="identify_prior_samples" in d,
         **rest,
     )
 
@@ -93,8 +96,10 @@ def row(summ: dict[str, dict]) -> str:
     )
 
 
-def search(seed: int, generations: int, population: int, out: Path) -> dict[str, Any]:
+def search(seed: int, generations: int, population: int, out: Path, identify: bool = True) -> dict[str, Any]:
     seeds = [1000 + 2 * seed, 1001 + 2 * seed]
+    space = SPACE if identify else [x for x in SPACE if x[0] != "identify_prior_samples"]
+    start = {name: START[name] for name, *_ in space}
     fffo, bar = summaries("p-pi-fffo", seeds), best_2dof(seeds)
 
     def score(summ: dict[str, dict]) -> float:
@@ -103,8 +108,8 @@ def search(seed: int, generations: int, population: int, out: Path) -> dict[str,
     for name in ("p-pi-fffo", "p-pi-ag-2dof-la", "p-pi-ag-2dof-id-dd"):
         summ = fffo if name == "p-pi-fffo" else summaries(name, seeds)
         print(f"{name:20s} {row(summ)}  cost {score(summ):.1f}", flush=True)
-    start_summ = summaries(controller(START), seeds)
-    best: tuple[float, dict, dict] = (score(start_summ), START, start_summ)
+    start_summ = summaries(controller(start), seeds)
+    best: tuple[float, dict, dict] = (score(start_summ), start, start_summ)
     print(f"{'start':20s} {row(start_summ)}  cost {best[0]:.1f}", flush=True)
     t0 = time.time()
 
@@ -112,10 +117,11 @@ def search(seed: int, generations: int, population: int, out: Path) -> dict[str,
         summ = summaries(controller(d), seeds)
         return score(summ), summ
 
-    best = cma_minimise(START, SPACE, objective, generations, seed, population, sigma=0.5, best=best,
+    best = cma_minimise(start, space, objective, generations, seed, population, sigma=0.5, best=best,
                         describe=lambda summ: f"  {row(summ)}")  # fmt: skip
     result = {
         "recipe_seed": seed,
+        "identify": identify,
         "training_seeds": seeds,
         "generations": generations,
         "population": population,
@@ -138,10 +144,11 @@ def main() -> None:
     ap.add_argument("--generations", type=int, default=25)
     ap.add_argument("--population", type=int, default=12)
     ap.add_argument("--out", type=Path, default=Path("runs/search-la-dd"))
+    ap.add_argument("--no-identify", action="store_true", help="the structure without the online identification")
     ap.add_argument("--evaluate", type=int, metavar="SEED", help="measure --out's best.json on this seed's full suites")
     args = ap.parse_args()
     if args.evaluate is None:
-        search(args.seed, args.generations, args.population, args.out)
+        search(args.seed, args.generations, args.population, args.out, identify=not args.no_identify)
         return
     best = json.loads((args.out / "best.json").read_text())
     summ = summaries(make_controller(best["controller"]), [args.evaluate], size="full")
