@@ -16,7 +16,7 @@ counts as 600 ms), 2000 per unit of unsettled fraction, 30 per rule break, 60 pe
 the median or p90 is slower than the best 2-DOF baseline's on the same draws, and penalties for
 median / p90 overshoot above the P-PI-FFFO's own + 1 µm there (the parts of issue 22's bar).
 Writes the best parameters and the controller they make to ``--out``/best.json; ``--evaluate
-SEED`` measures that controller on SEED's full suites. About 9 min on two cores for 25
+SEED`` measures that controller on SEED's full suites. 9.3–10.5 min on two cores for 25
 generations; needs the ``limit`` extra (cmaes). Score a result against the bar with
 ``half_gap_scorecard.py --searched``.
 """
