@@ -731,7 +731,7 @@ CONTROLLERS: dict[str, type[Controller]] = {
 def make_controller(spec: str | Controller | dict[str, Any] | None) -> Controller:
     """Controller from a name ("p-pi", "pi-pi", "p-pi-fffo", "p-pi-fffo-ag", their 2-DOF
     variants "p-pi-2dof", "p-pi-fffo-2dof", "p-pi-fffo-ag-2dof", "p-pi-ag-2dof", "p-pi-ag-2dof-id",
-    "p-pi-ag-2dof-la", "none"), an
+    "p-pi-ag-2dof-la", "p-pi-ag-2dof-id-dd", "none"), an
     instance, or a dict ``{"controller": name, **fields}`` (what ``Controller.to_dict`` gives,
     e.g. ``{"controller": "p-pi-fffo-ag", "approach_c": 300}``)."""
     if spec is None:

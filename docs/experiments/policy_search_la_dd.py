@@ -16,7 +16,7 @@ counts as 600 ms), 2000 per unit of unsettled fraction, 30 per rule break, 60 pe
 the median or p90 is slower than the best 2-DOF baseline's on the same draws, and penalties for
 median / p90 overshoot above the P-PI-FFFO's own + 1 µm there (the parts of issue 22's bar).
 Writes the best parameters and the controller they make to ``--out``/best.json; ``--evaluate
-SEED`` measures that controller on SEED's full suites. 9.3–10.5 min on two cores for 25
+SEED`` measures that controller on SEED's full suites. 9.7–10.9 min on two cores for 25
 generations; needs the ``limit`` extra (cmaes). Score a result against the bar with
 ``half_gap_scorecard.py --searched``.
 """
@@ -30,6 +30,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from half_gap_scorecard import TWO_DOF
 from policy_search_2dof import cma_minimise
 
 from presliding_env.benchmark import evaluate, summarize
@@ -37,7 +38,6 @@ from presliding_env.control import PPIAG2DOFIDDD, make_controller, two_dof_accel
 
 SUITES = ("settle", "duty", "robust", "paper")
 TIMES = ("median_settling_time_s", "p90_settling_time_s")
-TWO_DOF = ("p-pi-2dof", "p-pi-fffo-ag-2dof", "p-pi-ag-2dof", "p-pi-ag-2dof-id", "p-pi-ag-2dof-la", "p-pi-ag-2dof-id-dd")
 SPACE = [  # name, low, high, log scale
     ("share", 0.3, 0.9, False), ("look_ahead", 10.0, 60.0, False),
     ("landing_offset_mm", 0.001, 0.02, True), ("landing_tau_s", 0.002, 0.05, True),
@@ -97,6 +97,7 @@ def row(summ: dict[str, dict]) -> str:
 
 
 def search(seed: int, generations: int, population: int, out: Path, identify: bool = True) -> dict[str, Any]:
+    t0 = time.time()  # the recipe's wall time: baselines, start and search
     seeds = [1000 + 2 * seed, 1001 + 2 * seed]
     space = SPACE if identify else [x for x in SPACE if x[0] != "identify_prior_samples"]
     start = {name: START[name] for name, *_ in space}
@@ -111,7 +112,6 @@ def search(seed: int, generations: int, population: int, out: Path, identify: bo
     start_summ = summaries(controller(start), seeds)
     best: tuple[float, dict, dict] = (score(start_summ), start, start_summ)
     print(f"{'start':20s} {row(start_summ)}  cost {best[0]:.1f}", flush=True)
-    t0 = time.time()
 
     def objective(d: dict[str, float]) -> tuple[float, dict]:
         summ = summaries(controller(d), seeds)
