@@ -138,6 +138,9 @@ def set_reference_ahead(s, p, x_ref, k: int) -> None:
         s[L.PV_AHEAD] = x_ref[min(k + h, x_ref.size - 1)]
 
 
+PREVIEW_BRAKE_SHARE = 0.8  # braking onto the look-ahead: stop within this share of its horizon
+
+
 @kernel
 def trajectory_step(s, p, x_ref: float):
     """2-DOF: advance the acceleration-limited trajectory that chases the reference; returns
@@ -162,10 +165,14 @@ def trajectory_step(s, p, x_ref: float):
         s[L.LD_XREF], s[L.LD_OFFSET], s[L.LD_CREEP] = x_ref, 0.0, 1.0
         s[L.PV_PREV] = x_ref
     r, w = s[L.TG_R], s[L.TG_W]
+    a_brake = a_max
     moving = x_ref != s[L.PV_PREV]  # the reference itself moved since the last period
+    v_ref = abs(x_ref - s[L.PV_PREV]) / ts
     s[L.PV_PREV] = x_ref
     if p[L.TG_PREVIEW] > 0.0 and moving:  # chase where the reference will be H periods on
         x_ref = s[L.PV_AHEAD]
+        if p[L.TG_PREVIEW_ACCEL] > 0.0:  # brake as gently as stops within PREVIEW_BRAKE_SHARE of the horizon
+            a_brake = min(a_max, max(p[L.TG_PREVIEW_ACCEL], v_ref / (PREVIEW_BRAKE_SHARE * p[L.TG_PREVIEW] * ts)))
     if p[L.LD_MM] > 0.0:
         if x_ref != s[L.LD_XREF]:  # the reference moves: aim short again, on the side it comes from
             s[L.LD_DIR] = 1.0 if x_ref > s[L.LD_XREF] else -1.0
@@ -181,10 +188,11 @@ def trajectory_step(s, p, x_ref: float):
             aim = x_ref - s[L.LD_DIR] * s[L.LD_OFFSET]
         x_ref = aim
     d = x_ref - r
-    n = math.sqrt(0.25 + 2.0 * abs(d) / (a_max * ts * ts)) - 0.5
-    speed = min(a_max * ts * n, abs(d) / ts, p[L.V_MAX])
+    n = math.sqrt(0.25 + 2.0 * abs(d) / (a_brake * ts * ts)) - 0.5
+    speed = min(a_brake * ts * n, abs(d) / ts, p[L.V_MAX])
     w_des = speed if d > 0.0 else -speed
-    a = min(a_max, max(-a_max, (w_des - w) / ts))
+    lim = a_max if (w_des - w) * w > 0.0 or w == 0.0 else a_brake  # speeding up, or braking
+    a = min(lim, max(-lim, (w_des - w) / ts))
     w_new = w + a * ts
     if (d > 0.0 and w_new * ts > d) or (d < 0.0 and w_new * ts < d):  # would pass it: land on it
         w_new = d / ts
@@ -350,6 +358,11 @@ class Controller:
         0, "2-DOF: while the reference moves, the trajectory chases it this many periods ahead (0: off)",
         low=0, high=1000,
     )  # fmt: skip
+    trajectory_preview_accel_mm_s2: float = param(
+        0.0, "... braking onto it while the reference moves: as gently as stops within 80 % of the horizon at "
+        "the reference's speed, at least this (0: off, trajectory_accel_mm_s2)", "mm/s²",
+        low=0, high=1e8,
+    )  # fmt: skip
     delay_fallback: bool = param(
         False, "read a one-period computation delay off the first torque step from rest; on a delay run the "
         "delay-safe FFFO loop (no trajectory, no approach gain), else the loop as configured without the FFFO; "
@@ -379,6 +392,14 @@ class Controller:
                 f"{type(self).__name__}.identify_inertia=True needs the 2-DOF trajectory and feed-forward "
                 f"(trajectory_accel_mm_s2 > 0 and ff_inertia > 0, the prior); got {self.trajectory_accel_mm_s2!r} "
                 f"and {self.ff_inertia!r}"
+            )
+        if self.trajectory_preview_accel_mm_s2 > 0.0 and (
+            self.trajectory_preview_periods <= 0 or self.trajectory_accel_mm_s2 <= 0.0
+        ):
+            raise ValueError(
+                f"{type(self).__name__}.trajectory_preview_accel_mm_s2={self.trajectory_preview_accel_mm_s2!r} "
+                "needs the look-ahead (trajectory_preview_periods > 0) on a 2-DOF trajectory "
+                "(trajectory_accel_mm_s2 > 0); it limits braking onto the look-ahead"
             )
         if self.landing_offset_mm > 0.0 and self.trajectory_accel_mm_s2 <= 0.0:
             raise ValueError(

@@ -6,6 +6,7 @@ import pytest
 
 import presliding_env as pe
 from presliding_env import layout as L
+from presliding_env.references import ProfileBuilder
 
 
 def test_ppi_step_is_the_cascade_law():
@@ -304,3 +305,42 @@ def test_the_preview_brakes_toward_the_stop_before_the_reference_gets_there_neve
         assert np.all(rs <= target + 1e-12)  # never past the target
         stops[h] = int(np.argmax(rs >= target - 0.0090001))  # the short target, landing_offset_mm
     assert 8 <= stops[0] - stops[10] <= 12, stops
+
+
+@pytest.mark.parametrize(("speed", "distance"), [(100.0, 20.0), (500.0, 50.0)])
+def test_braking_onto_the_look_ahead_is_as_gentle_as_its_horizon_allows_and_still_lands_short(speed, distance):
+    """trajectory_preview_accel_mm_s2: while the reference moves, the look-ahead trajectory
+    brakes at the reference speed over 80 % of the look-ahead horizon (20 ms here), but at
+    least at that floor (half P-PI-AG-2DOF-LA's share here) and at most at
+    trajectory_accel_mm_s2 (the step that lands excepted); it still speeds up at the full
+    limit, and it stops at its short target before the reference does, never past it."""
+    la = pe.make_controller("p-pi-ag-2dof-la")
+    a_full = la.trajectory_accel_mm_s2
+    ctrl = pe.make_controller({**la.to_dict(), "trajectory_preview_accel_mm_s2": 0.5 * a_full})
+    h = ctrl.trajectory_preview_periods
+    expect = min(a_full, max(0.5 * a_full, speed / (0.8 * h * 5e-4)))  # 17,900 and 31,250 mm/s²
+    ref = ProfileBuilder(100.0).hold(0.01).move_to(100.0 + distance, speed).hold(0.05).build()
+    xr = ref.x_ref_mm
+    ahead = xr[np.minimum(np.arange(xr.size) + h, xr.size - 1)]
+    b = ctrl.bind()
+    rs, ws = [], []
+    for x, a in zip(xr, ahead, strict=True):
+        b.step(float(x), 100.0, 0.0, 0.0, float(a))
+        rs.append(b.state[L.TG_R])
+        ws.append(b.state[L.TG_W])
+    rs, ws = np.array(rs), np.array(ws)
+    acc = np.diff(ws) / ref.dt
+    ref_moving = np.diff(xr) != 0.0  # the reference moved into period k + 1
+    braking = (acc < 0.0) & ref_moving
+    assert np.max(acc) == pytest.approx(a_full)  # speeding up at the full limit
+    assert (-acc[braking] > expect * (1 + 1e-9)).sum() <= 1  # braking at the expected limit, but the landing step
+    assert np.isclose(-acc[braking], expect, rtol=1e-9).sum() >= 5  # ... and at it, not just below
+    assert np.all(rs <= xr[-1] + 1e-12)
+    short = np.isclose(rs, xr[-1] - ctrl.landing_offset_mm, atol=1e-9) & (ws == 0.0)
+    assert short.any() and int(np.argmax(short)) < int(np.flatnonzero(ref_moving)[-1])
+
+
+def test_the_look_ahead_braking_limit_needs_the_look_ahead():
+    with pytest.raises(ValueError, match="trajectory_preview_accel_mm_s2.*trajectory_preview_periods"):
+        pe.make_controller({"controller": "p-pi-ag-2dof", "trajectory_preview_periods": 0,
+                            "trajectory_preview_accel_mm_s2": 1e4})  # fmt: skip
