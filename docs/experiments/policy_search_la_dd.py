@@ -8,16 +8,23 @@ The structure is P-PI-AG-2DOF-ID-DD with a trajectory look-ahead (what P-PI-AG-2
 thirteen parameters (trajectory share and look-ahead, landing offset and time constant,
 approach gain kv, c and limit, velocity-loop kp, position gain P, the delay-safe loop's kp, P
 and residual filter, and the online identification's prior weight; ``--no-identify``: the
-twelve without the identification), squashed into ranges around the defaults and started at the
-combination of the two baselines (share 0.6, look-ahead 40). Recipe seed k scores each
-candidate on the reduced `settle`, `duty`, `robust` and `paper` suites of the training seeds
-1000 + 2k and 1001 + 2k (never the benchmark's seed 0): per suite median + p90/2 [ms] ("never"
-counts as 600 ms), 2000 per unit of unsettled fraction, 30 per rule break, 60 per ms by which
-the median or p90 is slower than the best 2-DOF baseline's on the same draws, and penalties for
-median / p90 overshoot above the P-PI-FFFO's own + 1 µm there (the parts of issue 22's bar).
+twelve without the identification; ``--preview-brake``: fourteen, with the floor of the
+braking onto the look-ahead, ``trajectory_preview_accel_mm_s2``, as a share 0.1-0.6 of the
+torque, started at 0.3), squashed into ranges around the defaults and started at the
+combination of the two baselines (share 0.6, look-ahead 40). With ``--draws pair`` (the
+default, the first runs) recipe seed k scores each candidate on the reduced `settle`, `duty`,
+`robust` and `paper` suites of the training seeds 1000 + 2k and 1001 + 2k; with ``--draws
+wide`` on the full `settle` suite of seed 1100 + 3k, the reduced `duty` of 1100 + 3k to 1102 +
+3k, the reduced `robust` of the first two and the `paper` of the first (``DRAWS``; never the
+benchmark's seed 0). The cost, per suite: median + p90/2 [ms] ("never" counts as 600 ms), for
+the stops that never settle 2000 per unit of unsettled fraction (pair) or 100 each (wide), 30
+(pair) or 100 (wide) per rule break, 60 per ms by which the median or p90 is slower than the
+best 2-DOF baseline's on the same draws, and penalties for median / p90 overshoot above the
+P-PI-FFFO's own + 1 µm there (the parts of issue 22's bar).
 Writes the best parameters and the controller they make to ``--out``/best.json; ``--evaluate
-SEED`` measures that controller on SEED's full suites. 9.7–10.9 min on two cores for 25
-generations; needs the ``limit`` extra (cmaes). Score a result against the bar with
+SEED`` measures that controller on SEED's full suites. Wall time on two cores: 9.7–10.9 min
+for 25 generations of ``pair``, 10.1 min for 22 of ``wide`` and 8.7 min for 21 of ``wide`` with
+``--preview-brake``; needs the ``limit`` extra (cmaes). Score a result against the bar with
 ``half_gap_scorecard.py --searched``.
 """
 
@@ -46,17 +53,20 @@ SPACE = [  # name, low, high, log scale
     ("delay_safe_kp", 0.003, 0.012, True), ("delay_safe_p", 25.0, 150.0, True),
     ("delay_safe_residual_filter_s", 0.01, 0.2, True), ("identify_prior_samples", 1.0, 1e5, True),
 ]  # fmt: skip
+PREVIEW_BRAKE = ("preview_share", 0.1, 0.6, False)  # --preview-brake: the braking share onto the look-ahead
 START = {
     "share": 0.6, "look_ahead": 40.0, "landing_offset_mm": 0.009, "landing_tau_s": 0.01, "approach_kv": 0.0175,
     "approach_c": 400.0, "approach_limit_nm": 0.2, "kp": 0.01, "p": 100.0, "delay_safe_kp": 0.006,
-    "delay_safe_p": 50.0, "delay_safe_residual_filter_s": 0.05, "identify_prior_samples": 1.0,
+    "delay_safe_p": 50.0, "delay_safe_residual_filter_s": 0.05, "identify_prior_samples": 1.0, "preview_share": 0.3,
 }  # fmt: skip
 
 
 def controller(d: dict[str, float]) -> PPIAG2DOFIDDD:
     """The structure at one point of the search space (without ``identify_prior_samples``
     in it: no online identification)."""
-    rest = {k: v for k, v in d.items() if k not in ("share", "look_ahead")}
+    rest = {k: v for k, v in d.items() if k not in ("share", "look_ahead", "preview_share")}
+    if "preview_share" in d:
+        rest["trajectory_preview_accel_mm_s2"] = two_dof_accel(share=d["preview_share"])
     return dataclasses.replace(
         PPIAG2DOFIDDD(),
         trajectory_accel_mm_s2=two_dof_accel(share=d["share"]),
@@ -66,21 +76,49 @@ def controller(d: dict[str, float]) -> PPIAG2DOFIDDD:
     )
 
 
-def summaries(ctrl: Any, seeds: list[int], size: str = "reduced") -> dict[str, dict]:
-    return {s: summarize(evaluate(ctrl, s, seeds, size=size))[0] for s in SUITES}
+# Training draws per suite, (seed index, size) pairs (recipe seed k uses seeds base + n·k +
+# index), and what the cost charges per stop that never settles and per rule break.
+# "pair" (the first runs): the reduced suites of two seeds; an unsettled stop costs 2000 × its
+# share of the suite.  "wide": the full `settle` grid (18 distances: its p90 is no longer the
+# 4th-slowest of 36 stops, which a search can place just above), `duty` on three seeds,
+# `robust` on two, `paper` on one; 100 per unsettled stop and per rule break (the bar's hard
+# parts outweigh any 1.7 ms of p90).
+DRAWS = {
+    "pair": (1000, 2, {s: [(0, "reduced"), (1, "reduced")] for s in SUITES}, (None, 30.0)),
+    "wide": (1100, 3, {
+        "settle": [(0, "full")], "duty": [(0, "reduced"), (1, "reduced"), (2, "reduced")],
+        "robust": [(0, "reduced"), (1, "reduced")], "paper": [(0, "reduced")],
+    }, (100.0, 100.0)),
+}  # fmt: skip
 
 
-def best_2dof(seeds: list[int]) -> dict[str, dict[str, float]]:
+def training_draws(draws: str, recipe_seed: int) -> dict[str, list[tuple[int, str]]]:
+    """Per suite, the (seed, size) pairs recipe seed ``recipe_seed`` trains on."""
+    base, n, spec, _ = DRAWS[draws]
+    return {s: [(base + n * recipe_seed + i, size) for i, size in pairs] for s, pairs in spec.items()}
+
+
+def summaries(ctrl: Any, draws: dict[str, list[tuple[int, str]]]) -> dict[str, dict]:
+    return {
+        s: summarize([r for seed, size in pairs for r in evaluate(ctrl, s, [seed], size=size)])[0]
+        for s, pairs in draws.items()
+    }
+
+
+def best_2dof(draws: dict[str, list[tuple[int, str]]]) -> dict[str, dict[str, float]]:
     """Per suite, the best median and p90 [s] of the 2-DOF baselines on these draws."""
-    rows = [summaries(name, seeds) for name in TWO_DOF]
+    rows = [summaries(name, draws) for name in TWO_DOF]
     return {s: {q: min(r[s][q] for r in rows) for q in TIMES} for s in SUITES}
 
 
-def cost(summ: dict[str, dict], fffo: dict[str, dict], best: dict[str, dict[str, float]]) -> float:
+def cost(summ: dict[str, dict], fffo: dict[str, dict], best: dict[str, dict[str, float]], draws: str = "pair") -> float:
+    per_unsettled, per_break = DRAWS[draws][3]
     j = 0.0
     for s, r in summ.items():
         j += 1e3 * min(r["median_settling_time_s"], 0.6) + 0.5e3 * min(r["p90_settling_time_s"], 0.6)
-        j += 2000.0 * (1.0 - r["fraction_settled"]) + 30.0 * r["rule_breaks"]
+        unsettled = 1.0 - r["fraction_settled"]
+        j += 2000.0 * unsettled if per_unsettled is None else per_unsettled * round(unsettled * r["moves"])
+        j += per_break * r["rule_breaks"]
         j += sum(60e3 * max(0.0, min(r[q], 0.6) - min(best[s][q], 0.6)) for q in TIMES)
         j += 5e3 * max(0.0, r["median_overshoot_mm"] - fffo[s]["median_overshoot_mm"] - 1e-3)
         j += 2e3 * max(0.0, r["p90_overshoot_mm"] - fffo[s]["p90_overshoot_mm"] - 1e-3)
@@ -96,25 +134,34 @@ def row(summ: dict[str, dict]) -> str:
     )
 
 
-def search(seed: int, generations: int, population: int, out: Path, identify: bool = True) -> dict[str, Any]:
+def search(
+    seed: int,
+    generations: int,
+    population: int,
+    out: Path,
+    identify: bool = True,
+    draws: str = "pair",
+    preview_brake: bool = False,
+) -> dict[str, Any]:
     t0 = time.time()  # the recipe's wall time: baselines, start and search
-    seeds = [1000 + 2 * seed, 1001 + 2 * seed]
+    training = training_draws(draws, seed)
     space = SPACE if identify else [x for x in SPACE if x[0] != "identify_prior_samples"]
+    space = space + [PREVIEW_BRAKE] if preview_brake else space
     start = {name: START[name] for name, *_ in space}
-    fffo, bar = summaries("p-pi-fffo", seeds), best_2dof(seeds)
+    fffo, bar = summaries("p-pi-fffo", training), best_2dof(training)
 
     def score(summ: dict[str, dict]) -> float:
-        return cost(summ, fffo, bar)
+        return cost(summ, fffo, bar, draws)
 
     for name in ("p-pi-fffo", "p-pi-ag-2dof-la", "p-pi-ag-2dof-id-dd"):
-        summ = fffo if name == "p-pi-fffo" else summaries(name, seeds)
+        summ = fffo if name == "p-pi-fffo" else summaries(name, training)
         print(f"{name:20s} {row(summ)}  cost {score(summ):.1f}", flush=True)
-    start_summ = summaries(controller(start), seeds)
+    start_summ = summaries(controller(start), training)
     best: tuple[float, dict, dict] = (score(start_summ), start, start_summ)
     print(f"{'start':20s} {row(start_summ)}  cost {best[0]:.1f}", flush=True)
 
     def objective(d: dict[str, float]) -> tuple[float, dict]:
-        summ = summaries(controller(d), seeds)
+        summ = summaries(controller(d), training)
         return score(summ), summ
 
     best = cma_minimise(start, space, objective, generations, seed, population, sigma=0.5, best=best,
@@ -122,7 +169,10 @@ def search(seed: int, generations: int, population: int, out: Path, identify: bo
     result = {
         "recipe_seed": seed,
         "identify": identify,
-        "training_seeds": seeds,
+        "preview_brake": preview_brake,
+        "draws": draws,
+        "training_seeds": sorted({sd for pairs in training.values() for sd, _ in pairs}),
+        "training_draws": training,
         "generations": generations,
         "population": population,
         "wall_s": round(time.time() - t0, 1),
@@ -145,13 +195,20 @@ def main() -> None:
     ap.add_argument("--population", type=int, default=12)
     ap.add_argument("--out", type=Path, default=Path("runs/search-la-dd"))
     ap.add_argument("--no-identify", action="store_true", help="the structure without the online identification")
+    ap.add_argument(
+        "--preview-brake",
+        action="store_true",
+        help="search the braking share onto the look-ahead as well (trajectory_preview_accel_mm_s2)",
+    )
+    ap.add_argument("--draws", choices=sorted(DRAWS), default="pair", help="training draws (see DRAWS)")
     ap.add_argument("--evaluate", type=int, metavar="SEED", help="measure --out's best.json on this seed's full suites")
     args = ap.parse_args()
     if args.evaluate is None:
-        search(args.seed, args.generations, args.population, args.out, identify=not args.no_identify)
+        search(args.seed, args.generations, args.population, args.out, not args.no_identify, args.draws,
+               args.preview_brake)  # fmt: skip
         return
     best = json.loads((args.out / "best.json").read_text())
-    summ = summaries(make_controller(best["controller"]), [args.evaluate], size="full")
+    summ = summaries(make_controller(best["controller"]), {s: [(args.evaluate, "full")] for s in SUITES})
     print(f"recipe seed {best['recipe_seed']} on seed {args.evaluate}: {row(summ)}")
 
 
