@@ -158,6 +158,11 @@ def trajectory_step(s, p, x_ref: float):
     stopped there, the offset decays with time constant ``LD_TAU``, so the axis enters the
     band before reaching the target and closes the last microns slowly instead of braking
     onto the target at full deceleration.
+
+    Braking onto the look-ahead (``TG_PREVIEW_ACCEL`` > 0): while the reference moves, the
+    trajectory brakes toward the look-ahead point at v_ref / (PREVIEW_BRAKE_SHARE·H·Ts), the
+    gentlest deceleration that still stops within that share of the horizon, but at least
+    ``TG_PREVIEW_ACCEL`` and at most A; it speeds up at A as before.
     """
     a_max, ts = p[L.TG_ACCEL], p[L.TS]
     if s[L.TG_READY] == 0.0:
