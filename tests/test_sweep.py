@@ -33,19 +33,36 @@ def _evaluations(run: Path) -> list[int]:
     return [json.loads(x)["timesteps"] for x in (run / "evaluations.jsonl").read_text().splitlines() if x]
 
 
-def test_local_ray_sweep_of_two_tiny_runs(tmp_path):
-    out = tmp_path / "sweep"
-    r = subprocess.run(_sweep(out, 300, 150), cwd=ROOT, env=ENV, capture_output=True, text=True, timeout=600)
-    assert r.returncode == 0, r.stderr[-3000:]
+def test_a_sweep_and_a_tune_on_one_local_ray_cluster(tmp_path):
+    """`agents sweep` (two tiny SAC runs) and then `agents tune` (Optuna + ASHA, two trials) in
+    one process, as a script calling both would: the tune reuses the sweep's local Ray cluster
+    (one start-up instead of two)."""
+    out, tuned = tmp_path / "sweep", tmp_path / "tune"
+    fixed = ["learning_starts=32", "buffer_size=2000", "eval_freq=150", "checkpoint_freq=150", "n_envs=1"]
+    tune = ["tune", "--algo", "sac", "--trials", "2", "--timesteps", "300", "--out", str(tuned), "--hyperparams",
+            *fixed]  # fmt: skip
+    code = (
+        "import sys\nfrom agents.__main__ import main\n"
+        f"rc = main({_sweep(out, 300, 150)[3:]!r})\nprint('sweep exit', rc, flush=True)\n"
+        f"sys.exit(rc or main({tune!r}))"
+    )
+    r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=ENV, capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0 and "sweep exit 0" in r.stdout, r.stderr[-3000:]
+    sweep_out, tune_out = r.stdout.split("sweep exit 0")
     for seed in (0, 1):
         run = out / f"sac-seed{seed}"
         assert (run / "model.zip").exists() and _evaluations(run) == [150, 300]
         assert json.loads((run / "config.json").read_text())["seed"] == seed
     assert (out / "learning_curves.png").stat().st_size > 10_000
-    assert r.stdout.count("| sac-seed") == 2 and "| IQM of 2 [95 % CI] | settle |" in r.stdout  # per-seed table
+    assert sweep_out.count("| sac-seed") == 2 and "| IQM of 2 [95 % CI] | settle |" in sweep_out  # per-seed table
     from agents.model_io import load_agent
 
     assert load_agent(out / "sac-seed1").model.num_timesteps == 300  # a trial's folder is an agents run
+    best = json.loads((tuned / "best.json").read_text())
+    assert best["trials"] == 2 and set(best["best_config"]) >= {"learning_rate", "gamma", "net_width"}
+    assert len(list(tuned.glob("trial-*/config.json"))) == 2  # every trial is an agents run folder
+    assert list(tuned.glob("trial-*/model.zip"))  # at least the one ASHA let finish saved its model
+    assert "best median settling" in tune_out
 
 
 @pytest.mark.slow  # about 4 min on a 2-core machine: two sweeps of 3000 steps and a Ray restore
@@ -67,20 +84,6 @@ def test_an_interrupted_sweep_finishes_when_run_again(tmp_path):
     assert "resuming the unfinished trials" in r.stdout
     for s in (0, 1):
         assert _evaluations(out / f"sac-seed{s}") == [1000, 2000, 3000]  # nothing evaluated twice
-
-
-def test_tune_with_optuna_and_asha(tmp_path):
-    out = tmp_path / "tune"
-    fixed = ["learning_starts=32", "buffer_size=2000", "eval_freq=150", "checkpoint_freq=150", "n_envs=1"]
-    cmd = [sys.executable, "-m", "agents", "tune", "--algo", "sac", "--trials", "2", "--timesteps", "300", "--out",
-           str(out), "--hyperparams", *fixed]  # fmt: skip
-    r = subprocess.run(cmd, cwd=ROOT, env=ENV, capture_output=True, text=True, timeout=600)
-    assert r.returncode == 0, r.stderr[-3000:]
-    best = json.loads((out / "best.json").read_text())
-    assert best["trials"] == 2 and set(best["best_config"]) >= {"learning_rate", "gamma", "net_width"}
-    assert len(list(out.glob("trial-*/config.json"))) == 2  # every trial is an agents run folder
-    assert list(out.glob("trial-*/model.zip"))  # at least the one ASHA let finish saved its model
-    assert "best median settling" in r.stdout
 
 
 def test_without_ray_sweep_names_the_extra():
