@@ -171,13 +171,14 @@ def trajectory_step(s, p, x_ref: float):
         s[L.PV_PREV] = x_ref
     r, w = s[L.TG_R], s[L.TG_W]
     a_brake = a_max
-    moving = x_ref != s[L.PV_PREV]  # the reference itself moved since the last period
-    v_ref = abs(x_ref - s[L.PV_PREV]) / ts
+    x_prev = s[L.PV_PREV]
+    moving = x_ref != x_prev  # the reference itself moved since the last period
     s[L.PV_PREV] = x_ref
     if p[L.TG_PREVIEW] > 0.0 and moving:  # chase where the reference will be H periods on
-        x_ref = s[L.PV_AHEAD]
         if p[L.TG_PREVIEW_ACCEL] > 0.0:  # brake as gently as stops within PREVIEW_BRAKE_SHARE of the horizon
+            v_ref = abs(x_ref - x_prev) / ts
             a_brake = min(a_max, max(p[L.TG_PREVIEW_ACCEL], v_ref / (PREVIEW_BRAKE_SHARE * p[L.TG_PREVIEW] * ts)))
+        x_ref = s[L.PV_AHEAD]
     if p[L.LD_MM] > 0.0:
         if x_ref != s[L.LD_XREF]:  # the reference moves: aim short again, on the side it comes from
             s[L.LD_DIR] = 1.0 if x_ref > s[L.LD_XREF] else -1.0
@@ -364,8 +365,8 @@ class Controller:
         low=0, high=1000,
     )  # fmt: skip
     trajectory_preview_accel_mm_s2: float = param(
-        0.0, "... braking onto it while the reference moves: as gently as stops within 80 % of the horizon at "
-        "the reference's speed, at least this (0: off, trajectory_accel_mm_s2)", "mm/s²",
+        0.0, f"... braking onto it while the reference moves: as gently as stops within {PREVIEW_BRAKE_SHARE:.0%} of "
+        "the horizon at the reference's speed, at least this (0: off, trajectory_accel_mm_s2)", "mm/s²",
         low=0, high=1e8,
     )  # fmt: skip
     delay_fallback: bool = param(

@@ -35,7 +35,7 @@ import dataclasses
 import json
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 from half_gap_scorecard import TWO_DOF
 from policy_search_2dof import cma_minimise
@@ -63,7 +63,8 @@ START = {
 
 def controller(d: dict[str, float]) -> PPIAG2DOFIDDD:
     """The structure at one point of the search space (without ``identify_prior_samples``
-    in it: no online identification)."""
+    in it: no online identification; with ``preview_share``: the braking floor onto the
+    look-ahead as that share)."""
     rest = {k: v for k, v in d.items() if k not in ("share", "look_ahead", "preview_share")}
     if "preview_share" in d:
         rest["trajectory_preview_accel_mm_s2"] = two_dof_accel(share=d["preview_share"])
@@ -76,26 +77,35 @@ def controller(d: dict[str, float]) -> PPIAG2DOFIDDD:
     )
 
 
-# Training draws per suite, (seed index, size) pairs (recipe seed k uses seeds base + n·k +
-# index), and what the cost charges per stop that never settles and per rule break.
-# "pair" (the first runs): the reduced suites of two seeds; an unsettled stop costs 2000 × its
-# share of the suite.  "wide": the full `settle` grid (18 distances: its p90 is no longer the
-# 4th-slowest of 36 stops, which a search can place just above), `duty` on three seeds,
-# `robust` on two, `paper` on one; 100 per unsettled stop and per rule break (the bar's hard
-# parts outweigh any 1.7 ms of p90).
+class Draws(NamedTuple):
+    """Training draws per suite as (seed index, size) pairs (recipe seed k uses seeds base +
+    per_recipe·k + index), and what the cost charges per stop that never settles (None: 2000 ×
+    the unsettled share of the suite) and per rule break."""
+
+    base: int
+    per_recipe: int
+    suites: dict[str, list[tuple[int, str]]]
+    per_unsettled: float | None
+    per_break: float
+
+
+# "pair" (the first runs): the reduced suites of two seeds.  "wide": the full `settle` grid (18
+# distances: its p90 is no longer the 4th-slowest of 36 stops, which a search can place just
+# above), `duty` on three seeds, `robust` on two, `paper` on one; 100 per unsettled stop and per
+# rule break (the bar's hard parts outweigh any 1.7 ms of p90).
 DRAWS = {
-    "pair": (1000, 2, {s: [(0, "reduced"), (1, "reduced")] for s in SUITES}, (None, 30.0)),
-    "wide": (1100, 3, {
+    "pair": Draws(1000, 2, {s: [(0, "reduced"), (1, "reduced")] for s in SUITES}, None, 30.0),
+    "wide": Draws(1100, 3, {
         "settle": [(0, "full")], "duty": [(0, "reduced"), (1, "reduced"), (2, "reduced")],
         "robust": [(0, "reduced"), (1, "reduced")], "paper": [(0, "reduced")],
-    }, (100.0, 100.0)),
+    }, 100.0, 100.0),
 }  # fmt: skip
 
 
 def training_draws(draws: str, recipe_seed: int) -> dict[str, list[tuple[int, str]]]:
     """Per suite, the (seed, size) pairs recipe seed ``recipe_seed`` trains on."""
-    base, n, spec, _ = DRAWS[draws]
-    return {s: [(base + n * recipe_seed + i, size) for i, size in pairs] for s, pairs in spec.items()}
+    d = DRAWS[draws]
+    return {s: [(d.base + d.per_recipe * recipe_seed + i, size) for i, size in pairs] for s, pairs in d.suites.items()}
 
 
 def summaries(ctrl: Any, draws: dict[str, list[tuple[int, str]]]) -> dict[str, dict]:
@@ -112,7 +122,7 @@ def best_2dof(draws: dict[str, list[tuple[int, str]]]) -> dict[str, dict[str, fl
 
 
 def cost(summ: dict[str, dict], fffo: dict[str, dict], best: dict[str, dict[str, float]], draws: str = "pair") -> float:
-    per_unsettled, per_break = DRAWS[draws][3]
+    per_unsettled, per_break = DRAWS[draws].per_unsettled, DRAWS[draws].per_break
     j = 0.0
     for s, r in summ.items():
         j += 1e3 * min(r["median_settling_time_s"], 0.6) + 0.5e3 * min(r["p90_settling_time_s"], 0.6)
