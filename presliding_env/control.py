@@ -194,6 +194,11 @@ def trajectory_step(s, p, x_ref: float):
             aim = x_ref - s[L.LD_DIR] * s[L.LD_OFFSET]
         x_ref = aim
     d = x_ref - r
+    if p[L.TG_ZOH] != 0.0:
+        r_new, w_new, a = zoh_advance(r, w, d, a_max, a_brake, p[L.V_MAX], ts)
+        w_fb = w - 0.5 * s[L.TG_A] * ts  # its mean velocity over the last period: what the encoder's difference sees
+        s[L.TG_R], s[L.TG_W], s[L.TG_A] = r_new, w_new, a
+        return r, w_fb, a
     n = math.sqrt(0.25 + 2.0 * abs(d) / (a_brake * ts * ts)) - 0.5
     speed = min(a_brake * ts * n, abs(d) / ts, p[L.V_MAX])
     w_des = speed if d > 0.0 else -speed
@@ -205,6 +210,38 @@ def trajectory_step(s, p, x_ref: float):
         a = (w_new - w) / ts
     s[L.TG_R], s[L.TG_W], s[L.TG_A] = r + w_new * ts, w_new, a
     return r, w, a  # where the trajectory is now (the encoder's instant) and its next acceleration
+
+
+@kernel
+def zoh_advance(r: float, w: float, d: float, a_max: float, a_brake: float, v_max: float, ts: float):
+    """One period of the sampled-exact trajectory (``trajectory_zoh``): from position r and
+    velocity w with d still to go, returns the next (position, velocity) and the acceleration
+    a over the period, with the position advancing by the mean of the two velocities, as a
+    rigid body does under the held torque J·a.  The nominal plant driven by the feed-forward
+    therefore follows it exactly at every sample.
+
+    The new velocity is the largest (speeding up at most at a_max, braking at most at
+    a_brake) from which the rest can still be braked at a_brake without passing: braking m
+    whole periods at a_brake and one last period from the remainder to rest covers
+    Ts·((m + ½)·w' − a_brake·Ts·m(m + 1)/2), linear in w' between multiples of a_brake·Ts,
+    so the velocity that lands exactly is found in closed form.  It lands on a holding
+    target with zero velocity and never passes it; a target it cannot stop for within this
+    period (a reference that steps back) is landed on with the velocity set to zero."""
+    sgn = 1.0 if d > 0.0 else -1.0
+    dd = abs(d)
+    v = w * sgn  # speed toward the target (negative: moving away from it)
+    c = dd - 0.5 * v * ts  # what is left after this period's half of the current speed
+    if dd == 0.0 and w == 0.0:
+        return r, 0.0, 0.0
+    if c <= 0.0:  # even stopping within this period reaches the target: land on it
+        return r + d, 0.0, -w / ts
+    q = c / (a_brake * ts * ts)
+    m = math.floor(0.5 * (math.sqrt(1.0 + 8.0 * q) - 1.0))
+    speed = min(a_brake * ts * (q + 0.5 * m * (m + 1.0)) / (m + 1.0), v_max)
+    v_new = min(max(speed, v - a_brake * ts), v + a_max * ts)
+    if 0.5 * (v + v_new) * ts > dd:  # rounding: never pass it
+        return r + d, 0.0, -w / ts
+    return r + 0.5 * (v + v_new) * ts * sgn, v_new * sgn, (v_new - v) / ts * sgn
 
 
 @kernel
@@ -369,6 +406,11 @@ class Controller:
         "the horizon at the reference's speed, at least this (0: off, trajectory_accel_mm_s2)", "mm/s²",
         low=0, high=1e8,
     )  # fmt: skip
+    trajectory_zoh: bool = param(
+        False, "2-DOF: the trajectory advances by the mean of its velocities, as the plant does under the held "
+        "feed-forward torque, so the nominal plant follows it exactly; the velocity feed-forward is its mean "
+        "velocity over the last period, what the encoder's difference measures (off: by the new velocity)",
+    )  # fmt: skip
     delay_fallback: bool = param(
         False, "read a one-period computation delay off the first torque step from rest; on a delay run the "
         "delay-safe FFFO loop (no trajectory, no approach gain), else the loop as configured without the FFFO; "
@@ -406,6 +448,11 @@ class Controller:
                 f"{type(self).__name__}.trajectory_preview_accel_mm_s2={self.trajectory_preview_accel_mm_s2!r} "
                 "needs the look-ahead (trajectory_preview_periods > 0) on a 2-DOF trajectory "
                 "(trajectory_accel_mm_s2 > 0); it limits braking onto the look-ahead"
+            )
+        if self.trajectory_zoh and self.trajectory_accel_mm_s2 <= 0.0:
+            raise ValueError(
+                f"{type(self).__name__}.trajectory_zoh=True needs the 2-DOF trajectory (trajectory_accel_mm_s2 > 0); "
+                f"got trajectory_accel_mm_s2={self.trajectory_accel_mm_s2!r}"
             )
         if self.landing_offset_mm > 0.0 and self.trajectory_accel_mm_s2 <= 0.0:
             raise ValueError(

@@ -147,7 +147,7 @@ CTRL, KP, KI, PGAIN, IGAIN, ANTIWINDUP, AG_KV, AG_C, AG_LIMIT = PARAMS.block(
     ("AG_C", "approach_c"),  # its velocity command per mm of error [1/s]
     ("AG_LIMIT", "approach_limit_nm"),  # its torque limit [Nm]
 )
-TG_ACCEL, FF_M, FF_C, FF_FC, LD_MM, LD_TAU, ID_ON, ID_PRIOR, TG_PREVIEW, TG_PREVIEW_ACCEL = PARAMS.block(
+TG_ACCEL, FF_M, FF_C, FF_FC, LD_MM, LD_TAU, ID_ON, ID_PRIOR, TG_PREVIEW, TG_PREVIEW_ACCEL, TG_ZOH = PARAMS.block(
     "two_dof",  # 2-DOF feed-forward from the nominal model (0 = off)
     ("TG_ACCEL", "trajectory_accel_mm_s2"),  # acceleration limit of the tracked trajectory [mm/s^2]
     ("FF_M", "ff_inertia"),  # torque feed-forward: inertia x trajectory acceleration [Nm s^2/mm]
@@ -159,6 +159,7 @@ TG_ACCEL, FF_M, FF_C, FF_FC, LD_MM, LD_TAU, ID_ON, ID_PRIOR, TG_PREVIEW, TG_PREV
     ("ID_PRIOR", "identify_prior_samples"),  # weight of the nominal model, in samples
     ("TG_PREVIEW", "trajectory_preview_periods"),  # the trajectory chases the reference this far ahead
     ("TG_PREVIEW_ACCEL", "trajectory_preview_accel_mm_s2"),  # ... floor of its braking onto it (0 = TG_ACCEL)
+    ("TG_ZOH", "trajectory_zoh"),  # 1.0 = the trajectory moves as the plant under a held torque (trapezoid)
 )
 DD_ON, DD_STEP, DD_RATIO, DD_REST_MM, DD_REST_PERIODS, DD_KP, DD_P, DD_TAU = PARAMS.block(
     "delay_fallback",  # detect a one-period computation delay and fall back to a delay-safe loop (0 = off)

@@ -344,3 +344,46 @@ def test_the_look_ahead_braking_limit_needs_the_look_ahead():
     with pytest.raises(ValueError, match="trajectory_preview_accel_mm_s2.*trajectory_preview_periods"):
         pe.make_controller({"controller": "p-pi-ag-2dof", "trajectory_preview_periods": 0,
                             "trajectory_preview_accel_mm_s2": 1e4})  # fmt: skip
+
+
+def _exact_rigid_axis():
+    inertia = 3.1e-5
+    axis = pe.AxisParams(kind="rigid", motor_inertia=inertia / 2, table_inertia=inertia / 2, table_viscous=0.0,
+                         motor_viscous=0.0, bearing_friction_nm=0.0)  # fmt: skip
+    return inertia, axis
+
+
+@pytest.mark.parametrize("distance", [0.004, 0.07, 3.8, -25.0])
+def test_the_sampled_exact_trajectory_is_what_the_nominal_plant_does(distance):
+    """trajectory_zoh: on a rigid frictionless axis whose inertia the feed-forward knows, with
+    an unquantized encoder, the axis is on the trajectory at every sample (to rounding), so
+    the loops see no error; the trajectory accelerates at most A and lands on the target with
+    zero velocity, never past it.  The default trajectory (position by the new velocity) is
+    a·Ts²/2 per period ahead of that plant: microns."""
+    inertia, axis = _exact_rigid_axis()
+    ref = pe.settling_move(distance, start_mm=100.0, hold_s=0.05)
+    lags = {}
+    for zoh in (True, False):
+        ctrl = pe.make_controller({"controller": "p-pi-2dof", "trajectory_zoh": zoh, "ff_inertia": inertia,
+                                   "ff_viscous": 0.0, "ff_coulomb_nm": 0.0})  # fmt: skip
+        tr = pe.simulate(ref, ctrl, axis=axis, friction="none", sensors=pe.SensorParams(quantize=False))
+        b = ctrl.bind(axis)
+        rs, ws = [], []
+        for x in ref.x_ref_mm:
+            rs.append(b.state[L.TG_R] if b.state[L.TG_READY] else x)  # where the trajectory is at this sample
+            b.step(float(x), 100.0, 0.0)  # the trajectory does not depend on the measurement
+            ws.append(b.state[L.TG_W])
+        rs, ws = np.array(rs), np.array(ws)
+        lags[zoh] = float(np.max(np.abs(tr.x_meas_mm - rs)))
+        if zoh:
+            acc = np.diff(ws) / ref.dt
+            assert np.all(np.abs(acc) <= ctrl.trajectory_accel_mm_s2 * (1 + 1e-9))
+            assert np.all(np.sign(distance) * (rs - ref.x_ref_mm[-1]) <= 1e-12)  # never past the target
+            assert rs[-1] == ref.x_ref_mm[-1] and ws[-1] == 0.0
+    assert lags[True] < 1e-9, lags
+    assert lags[False] > 1e-4, lags
+
+
+def test_the_sampled_exact_trajectory_needs_the_2dof_trajectory():
+    with pytest.raises(ValueError, match="trajectory_zoh=True needs the 2-DOF trajectory"):
+        pe.make_controller({"controller": "p-pi", "trajectory_zoh": True})
