@@ -69,10 +69,12 @@ def cma_minimise(
     sigma: float,
     best: tuple[float, dict, dict] | None = None,
     describe: Callable[[dict], str] = lambda summ: "",
+    archive: list[tuple[float, dict, dict]] | None = None,
 ) -> tuple[float, dict, dict]:
     """CMA-ES from ``start`` over ``space``: ``objective(point)`` → (cost, its summaries);
     prints the best cost after each generation (and ``describe`` of its summaries); returns
-    the best (cost, point, summaries) seen, ``best`` included."""
+    the best (cost, point, summaries) seen, ``best`` included.  ``archive``, if given, gets
+    every evaluated (cost, point, summaries) appended."""
     opt = CMA(mean=encode(start, space), sigma=sigma, seed=seed, population_size=population)
     best = best or (math.inf, start, {})
     t0 = time.time()
@@ -83,6 +85,8 @@ def cma_minimise(
             d = decode(z, space)
             c, summ = objective(d)
             told.append((z, c))
+            if archive is not None:
+                archive.append((c, d, summ))
             if c < best[0]:
                 best = (c, d, summ)
         opt.tell(told)

@@ -21,10 +21,14 @@ the stops that never settle 2000 per unit of unsettled fraction (pair) or 100 ea
 (pair) or 100 (wide) per rule break, 60 per ms by which the median or p90 is slower than the
 best 2-DOF baseline's on the same draws, and penalties for median / p90 overshoot above the
 P-PI-FFFO's own + 1 µm there (the parts of issue 22's bar).
+``--validate K``: the K points of lowest training cost are scored on the same kinds of draws
+200 seeds higher and the lowest sum of both costs is kept; ``--zoh``: the sampled-exact
+trajectory (``trajectory_zoh``) in the structure.
 Writes the best parameters and the controller they make to ``--out``/best.json; ``--evaluate
 SEED`` measures that controller on SEED's full suites. Wall time on two cores: 9.7–10.9 min
 for 25 generations of ``pair``, 10.1 min for 22 of ``wide`` and 8.7 min for 21 of ``wide`` with
-``--preview-brake``; needs the ``limit`` extra (cmaes). Score a result against the bar with
+``--preview-brake``, 7.9–9.5 min for 17 of ``wide`` with ``--preview-brake --validate 10``
+(with ``--zoh`` too: 8.6–9.3 min); needs the ``limit`` extra (cmaes). Score a result against the bar with
 ``half_gap_scorecard.py --searched``.
 """
 
@@ -61,11 +65,13 @@ START = {
 }  # fmt: skip
 
 
-def controller(d: dict[str, float]) -> PPIAG2DOFIDDD:
+def controller(d: dict[str, float], zoh: bool = False) -> PPIAG2DOFIDDD:
     """The structure at one point of the search space (without ``identify_prior_samples``
     in it: no online identification; with ``preview_share``: the braking floor onto the
-    look-ahead as that share)."""
+    look-ahead as that share; ``zoh``: the sampled-exact trajectory, ``trajectory_zoh``)."""
     rest = {k: v for k, v in d.items() if k not in ("share", "look_ahead", "preview_share")}
+    if zoh:
+        rest["trajectory_zoh"] = True
     if "preview_share" in d:
         rest["trajectory_preview_accel_mm_s2"] = two_dof_accel(share=d["preview_share"])
     return dataclasses.replace(
@@ -102,10 +108,15 @@ DRAWS = {
 }  # fmt: skip
 
 
-def training_draws(draws: str, recipe_seed: int) -> dict[str, list[tuple[int, str]]]:
-    """Per suite, the (seed, size) pairs recipe seed ``recipe_seed`` trains on."""
+VALIDATION_OFFSET = 200  # --validate: the same draws on seeds this much higher (1300+ for wide, 1200+ for pair)
+
+
+def training_draws(draws: str, recipe_seed: int, offset: int = 0) -> dict[str, list[tuple[int, str]]]:
+    """Per suite, the (seed, size) pairs recipe seed ``recipe_seed`` trains on (``offset``
+    added to every seed: its validation draws)."""
     d = DRAWS[draws]
-    return {s: [(d.base + d.per_recipe * recipe_seed + i, size) for i, size in pairs] for s, pairs in d.suites.items()}
+    first = d.base + d.per_recipe * recipe_seed + offset
+    return {s: [(first + i, size) for i, size in pairs] for s, pairs in d.suites.items()}
 
 
 def summaries(ctrl: Any, draws: dict[str, list[tuple[int, str]]]) -> dict[str, dict]:
@@ -152,8 +163,10 @@ def search(
     identify: bool = True,
     draws: str = "pair",
     preview_brake: bool = False,
+    validate: int = 0,
+    zoh: bool = False,
 ) -> dict[str, Any]:
-    t0 = time.time()  # the recipe's wall time: baselines, start and search
+    t0 = time.time()  # the recipe's wall time: baselines, start, search and validation
     training = training_draws(draws, seed)
     space = SPACE if identify else [x for x in SPACE if x[0] != "identify_prior_samples"]
     space = space + [PREVIEW_BRAKE] if preview_brake else space
@@ -166,20 +179,25 @@ def search(
     for name in ("p-pi-fffo", "p-pi-ag-2dof-la", "p-pi-ag-2dof-id-dd"):
         summ = fffo if name == "p-pi-fffo" else summaries(name, training)
         print(f"{name:20s} {row(summ)}  cost {score(summ):.1f}", flush=True)
-    start_summ = summaries(controller(start), training)
+    start_summ = summaries(controller(start, zoh), training)
     best: tuple[float, dict, dict] = (score(start_summ), start, start_summ)
     print(f"{'start':20s} {row(start_summ)}  cost {best[0]:.1f}", flush=True)
 
     def objective(d: dict[str, float]) -> tuple[float, dict]:
-        summ = summaries(controller(d), training)
+        summ = summaries(controller(d, zoh), training)
         return score(summ), summ
 
+    archive: list[tuple[float, dict, dict]] = [best]
     best = cma_minimise(start, space, objective, generations, seed, population, sigma=0.5, best=best,
-                        describe=lambda summ: f"  {row(summ)}")  # fmt: skip
+                        describe=lambda summ: f"  {row(summ)}", archive=archive)  # fmt: skip
+    validation = select_on_validation(archive, validate, training_draws(draws, seed, VALIDATION_OFFSET), draws, zoh)
+    if validation:
+        best = min(validation, key=lambda v: v["training_cost"] + v["validation_cost"])["entry"]
     result = {
         "recipe_seed": seed,
         "identify": identify,
         "preview_brake": preview_brake,
+        "zoh": zoh,
         "draws": draws,
         "training_seeds": sorted({sd for pairs in training.values() for sd, _ in pairs}),
         "training_draws": training,
@@ -187,8 +205,9 @@ def search(
         "population": population,
         "wall_s": round(time.time() - t0, 1),
         "cost": best[0],
+        "validation": [{k: v for k, v in x.items() if k != "entry"} for x in validation],
         "parameters": best[1],
-        "controller": controller(best[1]).to_dict(),
+        "controller": controller(best[1], zoh).to_dict(),
         "training_summary": best[2],
     }
     out.mkdir(parents=True, exist_ok=True)
@@ -196,6 +215,30 @@ def search(
     print("best parameters", json.dumps(best[1]))
     print(f"wrote {out / 'best.json'}")
     return result
+
+
+def select_on_validation(
+    archive: list[tuple[float, dict, dict]],
+    k: int,
+    validation: dict[str, list[tuple[int, str]]],
+    draws: str,
+    zoh: bool = False,
+) -> list[dict[str, Any]]:
+    """The ``k`` points of lowest training cost in ``archive``, each scored on the validation
+    draws against their own baselines (the same cost); the recipe keeps the lowest sum of the
+    two costs.  Empty for ``k`` = 0."""
+    if k <= 0:
+        return []
+    t0 = time.time()
+    fffo, bar = summaries("p-pi-fffo", validation), best_2dof(validation)
+    out = []
+    for entry in sorted(archive, key=lambda e: e[0])[:k]:
+        summ = summaries(controller(entry[1], zoh), validation)
+        out.append({"training_cost": entry[0], "validation_cost": cost(summ, fffo, bar, draws), "entry": entry})
+        print(f"validation: training cost {entry[0]:.1f}, validation cost {out[-1]['validation_cost']:.1f}  "
+              f"{row(summ)}", flush=True)  # fmt: skip
+    print(f"validation of {len(out)} points: {time.time() - t0:.0f} s", flush=True)
+    return out
 
 
 def main() -> None:
@@ -210,12 +253,21 @@ def main() -> None:
         action="store_true",
         help="search the braking share onto the look-ahead as well (trajectory_preview_accel_mm_s2)",
     )
+    ap.add_argument("--zoh", action="store_true", help="the sampled-exact trajectory (trajectory_zoh) in the structure")
     ap.add_argument("--draws", choices=sorted(DRAWS), default="pair", help="training draws (see DRAWS)")
+    ap.add_argument(
+        "--validate",
+        type=int,
+        default=0,
+        metavar="K",
+        help="score the K points of lowest training cost on validation draws (seeds +200) and keep the lowest "
+        "sum of both costs (0: keep the lowest training cost)",
+    )
     ap.add_argument("--evaluate", type=int, metavar="SEED", help="measure --out's best.json on this seed's full suites")
     args = ap.parse_args()
     if args.evaluate is None:
         search(args.seed, args.generations, args.population, args.out, not args.no_identify, args.draws,
-               args.preview_brake)  # fmt: skip
+               args.preview_brake, args.validate, args.zoh)  # fmt: skip
         return
     best = json.loads((args.out / "best.json").read_text())
     summ = summaries(make_controller(best["controller"]), {s: [(args.evaluate, "full")] for s in SUITES})
