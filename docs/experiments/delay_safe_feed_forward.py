@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import itertools
 import math
+from typing import Any
 
 from presliding_env.benchmark import evaluate, make_suite, summarize
 from presliding_env.control import two_dof_accel
@@ -31,25 +32,37 @@ def _ms(t: float) -> str:
     return f"{t * 1e3:.1f}" if math.isfinite(t) else "never"
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.parse_args()
-    delayed = {s: [sc for sd in SEEDS for sc in make_suite(s, sd, "reduced") if sc.sensors.delay_steps >= 1]
-               for s in ("duty", "robust")}  # fmt: skip
+def delayed_plants() -> dict[str, list]:
+    """Per suite (`duty`, `robust`), the delayed scenarios of the reduced suites of SEEDS."""
+    return {s: [sc for sd in SEEDS for sc in make_suite(s, sd, "reduced") if sc.sensors.delay_steps >= 1]
+            for s in ("duty", "robust")}  # fmt: skip
+
+
+def cell(spec: Any, scenarios: list, breaks: bool = True) -> str:
+    """Settled, median / p90 ms, [rule breaks,] median / p90 [/ max] overshoot µm of spec on scenarios."""
+    r = summarize(evaluate(spec, scenarios, seeds=[0]))[0]
+    times = f"{r['fraction_settled'] * 100:.0f} %, {_ms(r['median_settling_time_s'])} / {_ms(r['p90_settling_time_s'])}"
+    over = f"{r['median_overshoot_mm'] * 1e3:.1f} / {r['p90_overshoot_mm'] * 1e3:.1f}"
+    if not breaks:
+        return f"{times}, {over}"
+    return f"{times}, {r['rule_breaks']}, {over} / {r['max_overshoot_mm'] * 1e3:.1f}"
+
+
+def start(doc: str, columns: tuple[str, ...]) -> dict[str, list]:
+    """Parse the (empty) command line, collect the delayed plants and print the table's head."""
+    argparse.ArgumentParser(description=doc.split("\n\n")[0]).parse_args()
+    delayed = delayed_plants()
     print(f"delayed plants: {', '.join(f'{s} {len(v)}' for s, v in delayed.items())}\n")
-    print("| loop | " + " | ".join(f"`{s}`" for s in delayed) + " |")
-    print("|---|---|---|")
+    print("| " + " | ".join(columns + tuple(f"`{s}`" for s in delayed)) + " |")
+    print("|" + "---|" * (len(columns) + len(delayed)))
+    return delayed
+
+
+def main() -> None:
+    delayed = start(__doc__, ("loop",))
 
     def line(label: str, spec: dict) -> None:
-        cells = []
-        for scs in delayed.values():
-            r = summarize(evaluate(spec, scs, seeds=[0]))[0]
-            cells.append(
-                f"{r['fraction_settled'] * 100:.0f} %, {_ms(r['median_settling_time_s'])} / "
-                f"{_ms(r['p90_settling_time_s'])}, {r['rule_breaks']}, {r['median_overshoot_mm'] * 1e3:.1f} / "
-                f"{r['p90_overshoot_mm'] * 1e3:.1f} / {r['max_overshoot_mm'] * 1e3:.1f}"
-            )
-        print(f"| {label} | " + " | ".join(cells) + " |", flush=True)
+        print(f"| {label} | " + " | ".join(cell(spec, scs) for scs in delayed.values()) + " |", flush=True)
 
     line("FFFO alone", {"controller": "p-pi-fffo", **SAFE})
     for share, landing in itertools.product((0.15, 0.25, 0.4), (0.0, 0.008)):
