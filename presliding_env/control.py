@@ -163,6 +163,9 @@ def trajectory_step(s, p, x_ref: float):
     trajectory brakes toward the look-ahead point at v_ref / (PREVIEW_BRAKE_SHARE·H·Ts), the
     gentlest deceleration that still stops within that share of the horizon, but at least
     ``TG_PREVIEW_ACCEL`` and at most A; it speeds up at A as before.
+
+    Sampled-exact (``TG_ZOH`` on): the same target, advanced by :func:`zoh_advance`, and the
+    velocity returned is the trajectory's mean velocity over the last period.
     """
     a_max, ts = p[L.TG_ACCEL], p[L.TS]
     if s[L.TG_READY] == 0.0:
@@ -227,12 +230,12 @@ def zoh_advance(r: float, w: float, d: float, a_max: float, a_brake: float, v_ma
     so the velocity that lands exactly is found in closed form.  It lands on a holding
     target with zero velocity and never passes it; a target it cannot stop for within this
     period (a reference that steps back) is landed on with the velocity set to zero."""
+    if d == 0.0 and w == 0.0:
+        return r, 0.0, 0.0
     sgn = 1.0 if d > 0.0 else -1.0
     dd = abs(d)
     v = w * sgn  # speed toward the target (negative: moving away from it)
     c = dd - 0.5 * v * ts  # what is left after this period's half of the current speed
-    if dd == 0.0 and w == 0.0:
-        return r, 0.0, 0.0
     if c <= 0.0:  # even stopping within this period reaches the target: land on it
         return r + d, 0.0, -w / ts
     q = c / (a_brake * ts * ts)

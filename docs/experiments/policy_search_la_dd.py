@@ -36,8 +36,10 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
 import json
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -146,6 +148,13 @@ def cost(summ: dict[str, dict], fffo: dict[str, dict], best: dict[str, dict[str,
     return j
 
 
+def scorer(on: dict[str, list[tuple[int, str]]], draws: str) -> tuple[Callable[[dict], float], dict[str, dict]]:
+    """The cost on these draws (against the P-PI-FFFO and the best 2-DOF baselines on them)
+    as a function of a candidate's summaries, and the P-PI-FFFO's summaries."""
+    fffo, bar = summaries("p-pi-fffo", on), best_2dof(on)
+    return (lambda summ: cost(summ, fffo, bar, draws)), fffo
+
+
 def row(summ: dict[str, dict]) -> str:
     return " | ".join(
         f"{s} {r['median_settling_time_s'] * 1e3:.1f}/{r['p90_settling_time_s'] * 1e3:.1f} ms "
@@ -171,26 +180,23 @@ def search(
     space = SPACE if identify else [x for x in SPACE if x[0] != "identify_prior_samples"]
     space = space + [PREVIEW_BRAKE] if preview_brake else space
     start = {name: START[name] for name, *_ in space}
-    fffo, bar = summaries("p-pi-fffo", training), best_2dof(training)
-
-    def score(summ: dict[str, dict]) -> float:
-        return cost(summ, fffo, bar, draws)
-
+    make = functools.partial(controller, zoh=zoh)
+    score, fffo = scorer(training, draws)
     for name in ("p-pi-fffo", "p-pi-ag-2dof-la", "p-pi-ag-2dof-id-dd"):
         summ = fffo if name == "p-pi-fffo" else summaries(name, training)
         print(f"{name:20s} {row(summ)}  cost {score(summ):.1f}", flush=True)
-    start_summ = summaries(controller(start, zoh), training)
+    start_summ = summaries(make(start), training)
     best: tuple[float, dict, dict] = (score(start_summ), start, start_summ)
     print(f"{'start':20s} {row(start_summ)}  cost {best[0]:.1f}", flush=True)
 
     def objective(d: dict[str, float]) -> tuple[float, dict]:
-        summ = summaries(controller(d, zoh), training)
+        summ = summaries(make(d), training)
         return score(summ), summ
 
     archive: list[tuple[float, dict, dict]] = [best]
     best = cma_minimise(start, space, objective, generations, seed, population, sigma=0.5, best=best,
                         describe=lambda summ: f"  {row(summ)}", archive=archive)  # fmt: skip
-    validation = select_on_validation(archive, validate, training_draws(draws, seed, VALIDATION_OFFSET), draws, zoh)
+    validation = select_on_validation(archive, validate, training_draws(draws, seed, VALIDATION_OFFSET), draws, make)
     if validation:
         best = min(validation, key=lambda v: v["training_cost"] + v["validation_cost"])["entry"]
     result = {
@@ -207,7 +213,7 @@ def search(
         "cost": best[0],
         "validation": [{k: v for k, v in x.items() if k != "entry"} for x in validation],
         "parameters": best[1],
-        "controller": controller(best[1], zoh).to_dict(),
+        "controller": make(best[1]).to_dict(),
         "training_summary": best[2],
     }
     out.mkdir(parents=True, exist_ok=True)
@@ -222,19 +228,19 @@ def select_on_validation(
     k: int,
     validation: dict[str, list[tuple[int, str]]],
     draws: str,
-    zoh: bool = False,
+    make: Callable[[dict[str, float]], PPIAG2DOFIDDD],
 ) -> list[dict[str, Any]]:
-    """The ``k`` points of lowest training cost in ``archive``, each scored on the validation
-    draws against their own baselines (the same cost); the recipe keeps the lowest sum of the
-    two costs.  Empty for ``k`` = 0."""
+    """The ``k`` points of lowest training cost in ``archive``, each made by ``make`` and
+    scored on the validation draws against their own baselines (the same cost); the recipe
+    keeps the lowest sum of the two costs.  Empty for ``k`` = 0."""
     if k <= 0:
         return []
     t0 = time.time()
-    fffo, bar = summaries("p-pi-fffo", validation), best_2dof(validation)
+    score, _ = scorer(validation, draws)
     out = []
     for entry in sorted(archive, key=lambda e: e[0])[:k]:
-        summ = summaries(controller(entry[1], zoh), validation)
-        out.append({"training_cost": entry[0], "validation_cost": cost(summ, fffo, bar, draws), "entry": entry})
+        summ = summaries(make(entry[1]), validation)
+        out.append({"training_cost": entry[0], "validation_cost": score(summ), "entry": entry})
         print(f"validation: training cost {entry[0]:.1f}, validation cost {out[-1]['validation_cost']:.1f}  "
               f"{row(summ)}", flush=True)  # fmt: skip
     print(f"validation of {len(out)} points: {time.time() - t0:.0f} s", flush=True)
