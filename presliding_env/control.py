@@ -291,7 +291,9 @@ def controller_step(s, p, x_ref: float, u_residual: float) -> float:
         ev = v_cmd - s[L.V_MEAS]
         u_base = (p[L.DD_KP] if safe else p[L.KP]) * ev + s[L.INT_V]
         if ctrl == L.CTRL_FFFO and (safe or not fallback):
-            u_base += fffo_step(s, p, v_cmd, p[L.DD_TAU] if safe else p[L.NOM_F_TAU])
+            fhat = fffo_step(s, p, v_cmd, p[L.DD_TAU] if safe else p[L.NOM_F_TAU])
+            if not (safe and abs(e) < p[L.DD_DEADBAND] and x_ref == s[L.X_REF_PREV]):  # outside the deadband
+                u_base += fhat
         if two_dof:
             u_base += u_ff
         kv_ag = p[L.AG_KV]
@@ -429,6 +431,11 @@ class Controller:
     delay_safe_kp: float = param(0.006, "... the delay-safe loop's velocity-loop kp", "Nm/(mm/s)", low=0, high=100)
     delay_safe_p: float = param(50.0, "... its position gain", "1/s", low=0, high=1e5)
     delay_safe_residual_filter_s: float = param(0.05, "... its FFFO residual filter", "s", low=0, high=1)
+    delay_safe_fffo_deadband_mm: float = param(
+        0.0, "... it adds no FFFO torque while the reference holds and |error| is below this (0: off): inside "
+        "the nut's gap the motor feels no table friction, and the observer's friction then drives it across the "
+        "gap and back", "mm", low=0, high=1,
+    )  # fmt: skip
 
     def __post_init__(self) -> None:
         validate_fields(self)

@@ -161,7 +161,7 @@ TG_ACCEL, FF_M, FF_C, FF_FC, LD_MM, LD_TAU, ID_ON, ID_PRIOR, TG_PREVIEW, TG_PREV
     ("TG_PREVIEW_ACCEL", "trajectory_preview_accel_mm_s2"),  # ... floor of its braking onto it (0 = TG_ACCEL)
     ("TG_ZOH", "trajectory_zoh"),  # 1.0 = the trajectory moves as the plant under a held torque (trapezoid)
 )
-DD_ON, DD_STEP, DD_RATIO, DD_REST_MM, DD_REST_PERIODS, DD_KP, DD_P, DD_TAU = PARAMS.block(
+DD_ON, DD_STEP, DD_RATIO, DD_REST_MM, DD_REST_PERIODS, DD_KP, DD_P, DD_TAU, DD_DEADBAND = PARAMS.block(
     "delay_fallback",  # detect a one-period computation delay and fall back to a delay-safe loop (0 = off)
     ("DD_ON", "delay_fallback"),  # 1.0 = on
     ("DD_STEP", "delay_step_nm"),  # a torque step of at least this much qualifies [Nm]
@@ -171,6 +171,7 @@ DD_ON, DD_STEP, DD_RATIO, DD_REST_MM, DD_REST_PERIODS, DD_KP, DD_P, DD_TAU = PAR
     ("DD_KP", "delay_safe_kp"),  # the delay-safe loop: velocity-loop kp [Nm/(mm/s)]
     ("DD_P", "delay_safe_p"),  # ... position gain [1/s]
     ("DD_TAU", "delay_safe_residual_filter_s"),  # ... FFFO residual filter [s]
+    ("DD_DEADBAND", "delay_safe_fffo_deadband_mm"),  # ... no FFFO torque while holding within this [mm]
 )
 NOM_M, NOM_C, NOM_F_TAU, NOM_FC, NOM_FS, NOM_VS, NOM_DELTA, NOM_K, NOM_B = PARAMS.block(
     "fffo",  # the observer's identified (nominal) model

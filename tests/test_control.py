@@ -238,6 +238,47 @@ def test_without_a_delay_the_fallback_runs_the_loop_it_wraps():
     np.testing.assert_array_equal(dd.torque_nm, plain.torque_nm)
 
 
+def _gap_hunting_plant():
+    """A delayed plant of the kind the `duty` and `robust` draws hold that the delay-safe loop
+    hunts on: inertia ×1.2, friction ×0.7, 34 µm of backlash, one period of delay."""
+    from presliding_env.friction import make_friction
+
+    axis = pe.AxisParams(motor_inertia=1.5e-5 * 1.2, table_inertia=1.6e-5 * 1.2, backlash_mm=0.034)
+    return axis, make_friction("2sep").scaled(force_scale=0.7, stiffness_scale=0.7), pe.SensorParams(delay_steps=1)
+
+
+@pytest.mark.parametrize(("distance", "approach"), [(0.012, -0.45), (-0.03, 0.45)])
+def test_the_delay_safe_fffo_deadband_stops_the_motor_hunting_in_the_gap(distance, approach):
+    """With one period of delay the delay-safe loop (P-PI-FFFO) can park the motor inside the
+    nut's gap, where it feels no table friction; the observer's friction estimate then drives
+    it across the gap and back, out of the band, for the whole 0.5 s hold (measured: 41-42
+    zero crossings, still out of the band 4 ms before the end).  With
+    ``delay_safe_fffo_deadband_mm`` (no FFFO torque while the reference holds within 6 µm) the
+    same stop settles within 10 ms and stays (measured 6.5-7.5 ms)."""
+    axis, friction, sensors = _gap_hunting_plant()
+    ref = pe.settling_move(distance, start_mm=216.0, hold_s=0.5, approach_mm=approach, settle_before_s=0.5)
+    last_out = {}
+    for deadband in (0.0, 0.006):
+        ctrl = pe.make_controller({"controller": "p-pi-ag-2dof-id-dd", "delay_safe_fffo_deadband_mm": deadband})
+        tr = pe.simulate(ref, ctrl, axis=axis, friction=friction, sensors=sensors)
+        assert tr.final_state[L.DD_MODE] == 2.0  # the delay was read: the delay-safe loop ran
+        tail = tr.error_mm[ref.moves[-1].end_step :]
+        last_out[deadband] = float(np.flatnonzero(np.abs(tail) > 0.01)[-1]) * ref.dt
+    assert last_out[0.0] > 0.45 and last_out[0.006] < 0.01, last_out
+
+
+def test_the_delay_safe_fffo_deadband_leaves_an_undelayed_run_unchanged():
+    """The deadband acts in the delay-safe loop only: without a delay the torques match bit for bit."""
+    axis, friction, _ = _gap_hunting_plant()
+    ref = pe.settling_move(0.03, start_mm=216.0, hold_s=0.2, approach_mm=-0.45, settle_before_s=0.2)
+    runs = [
+        pe.simulate(ref, {"controller": "p-pi-ag-2dof-id-dd", "delay_safe_fffo_deadband_mm": db}, axis=axis,
+                    friction=friction).torque_nm
+        for db in (0.0, 0.006)
+    ]  # fmt: skip
+    np.testing.assert_array_equal(*runs)
+
+
 def test_the_delay_fallback_needs_the_fffo_and_a_feed_forward_inertia():
     with pytest.raises(ValueError, match="delay_fallback"):
         pe.make_controller({"controller": "p-pi-ag-2dof-id", "delay_fallback": True})

@@ -32,9 +32,9 @@ def _ms(t: float) -> str:
     return f"{t * 1e3:.1f}" if math.isfinite(t) else "never"
 
 
-def delayed_plants() -> dict[str, list]:
-    """Per suite (`duty`, `robust`), the delayed scenarios of the reduced suites of SEEDS."""
-    return {s: [sc for sd in SEEDS for sc in make_suite(s, sd, "reduced") if sc.sensors.delay_steps >= 1]
+def delayed_plants(seeds: tuple[int, ...] = SEEDS) -> dict[str, list]:
+    """Per suite (`duty`, `robust`), the delayed scenarios of the reduced suites of ``seeds``."""
+    return {s: [sc for sd in seeds for sc in make_suite(s, sd, "reduced") if sc.sensors.delay_steps >= 1]
             for s in ("duty", "robust")}  # fmt: skip
 
 
@@ -48,10 +48,10 @@ def cell(spec: Any, scenarios: list, breaks: bool = True) -> str:
     return f"{times}, {r['rule_breaks']}, {over} / {r['max_overshoot_mm'] * 1e3:.1f}"
 
 
-def start(doc: str, columns: tuple[str, ...]) -> dict[str, list]:
-    """Parse the (empty) command line, collect the delayed plants and print the table's head."""
+def start(doc: str, columns: tuple[str, ...], seeds: tuple[int, ...] = SEEDS) -> dict[str, list]:
+    """Parse the (empty) command line, collect the delayed plants of ``seeds`` and print the table's head."""
     argparse.ArgumentParser(description=doc.split("\n\n")[0]).parse_args()
-    delayed = delayed_plants()
+    delayed = delayed_plants(seeds)
     print(f"delayed plants: {', '.join(f'{s} {len(v)}' for s, v in delayed.items())}\n")
     print("| " + " | ".join(columns + tuple(f"`{s}`" for s in delayed)) + " |")
     print("|" + "---|" * (len(columns) + len(delayed)))
