@@ -18,18 +18,21 @@ wide`` on the full `settle` suite of seed 1100 + 3k, the reduced `duty` of 1100 
 3k, the reduced `robust` of the first two and the `paper` of the first (``DRAWS``; never the
 benchmark's seed 0). The cost, per suite: median + p90/2 [ms] ("never" counts as 600 ms), for
 the stops that never settle 2000 per unit of unsettled fraction (pair) or 100 each (wide), 30
-(pair) or 100 (wide) per rule break, 60 per ms by which the median or p90 is slower than the
-best 2-DOF baseline's on the same draws, and penalties for median / p90 overshoot above the
-P-PI-FFFO's own + 1 µm there (the parts of issue 22's bar).
+(pair) or 100 (wide) per rule break, 60 (``--behind-weight``) per ms by which the median or
+p90 is slower than the best 2-DOF baseline's on the same draws, and penalties for median /
+p90 overshoot above the P-PI-FFFO's own + 1 µm there (the parts of issue 22's bar).
 ``--validate K``: the K points of lowest training cost are scored on the same kinds of draws
 200 seeds higher and the lowest sum of both costs is kept; ``--zoh``: the sampled-exact
-trajectory (``trajectory_zoh``) in the structure.
+trajectory (``trajectory_zoh``) in the structure; ``--deadband``: the delay-safe loop's FFFO
+deadband (``delay_safe_fffo_deadband_mm``, 1-15 µm log scale, started at 6 µm) as one more
+parameter.
 Writes the best parameters and the controller they make to ``--out``/best.json; ``--evaluate
 SEED`` measures that controller on SEED's full suites. Wall time on two cores: 9.7–10.9 min
 for 25 generations of ``pair``, 10.1 min for 22 of ``wide`` and 8.7 min for 21 of ``wide`` with
 ``--preview-brake``, 7.9–9.5 min for 17 of ``wide`` with ``--preview-brake --validate 10``
-(with ``--zoh`` too: 8.6–9.3 min); needs the ``limit`` extra (cmaes). Score a result against the bar with
-``half_gap_scorecard.py --searched``.
+(with ``--zoh`` too: 8.6–9.3 min; with ``--zoh --deadband``: 7.9–9.6 min); needs the
+``limit`` extra (cmaes). Score a result against the bar with ``half_gap_scorecard.py
+--searched``.
 """
 
 from __future__ import annotations
@@ -60,10 +63,12 @@ SPACE = [  # name, low, high, log scale
     ("delay_safe_residual_filter_s", 0.01, 0.2, True), ("identify_prior_samples", 1.0, 1e5, True),
 ]  # fmt: skip
 PREVIEW_BRAKE = ("preview_share", 0.1, 0.6, False)  # --preview-brake: the braking share onto the look-ahead
+DEADBAND = ("delay_safe_fffo_deadband_mm", 0.001, 0.015, True)  # --deadband: the delay-safe loop's FFFO deadband
 START = {
     "share": 0.6, "look_ahead": 40.0, "landing_offset_mm": 0.009, "landing_tau_s": 0.01, "approach_kv": 0.0175,
     "approach_c": 400.0, "approach_limit_nm": 0.2, "kp": 0.01, "p": 100.0, "delay_safe_kp": 0.006,
     "delay_safe_p": 50.0, "delay_safe_residual_filter_s": 0.05, "identify_prior_samples": 1.0, "preview_share": 0.3,
+    "delay_safe_fffo_deadband_mm": 0.006,
 }  # fmt: skip
 
 
@@ -134,7 +139,16 @@ def best_2dof(draws: dict[str, list[tuple[int, str]]]) -> dict[str, dict[str, fl
     return {s: {q: min(r[s][q] for r in rows) for q in TIMES} for s in SUITES}
 
 
-def cost(summ: dict[str, dict], fffo: dict[str, dict], best: dict[str, dict[str, float]], draws: str = "pair") -> float:
+BEHIND_PER_MS = 60.0  # cost per ms by which a median or p90 is slower than the best 2-DOF baseline's (--behind-weight)
+
+
+def cost(
+    summ: dict[str, dict],
+    fffo: dict[str, dict],
+    best: dict[str, dict[str, float]],
+    draws: str = "pair",
+    behind_per_ms: float = BEHIND_PER_MS,
+) -> float:
     per_unsettled, per_break = DRAWS[draws].per_unsettled, DRAWS[draws].per_break
     j = 0.0
     for s, r in summ.items():
@@ -142,17 +156,19 @@ def cost(summ: dict[str, dict], fffo: dict[str, dict], best: dict[str, dict[str,
         unsettled = 1.0 - r["fraction_settled"]
         j += 2000.0 * unsettled if per_unsettled is None else per_unsettled * round(unsettled * r["moves"])
         j += per_break * r["rule_breaks"]
-        j += sum(60e3 * max(0.0, min(r[q], 0.6) - min(best[s][q], 0.6)) for q in TIMES)
+        j += sum(behind_per_ms * 1e3 * max(0.0, min(r[q], 0.6) - min(best[s][q], 0.6)) for q in TIMES)
         j += 5e3 * max(0.0, r["median_overshoot_mm"] - fffo[s]["median_overshoot_mm"] - 1e-3)
         j += 2e3 * max(0.0, r["p90_overshoot_mm"] - fffo[s]["p90_overshoot_mm"] - 1e-3)
     return j
 
 
-def scorer(on: dict[str, list[tuple[int, str]]], draws: str) -> tuple[Callable[[dict], float], dict[str, dict]]:
+def scorer(
+    on: dict[str, list[tuple[int, str]]], draws: str, behind_per_ms: float = BEHIND_PER_MS
+) -> tuple[Callable[[dict], float], dict[str, dict]]:
     """The cost on these draws (against the P-PI-FFFO and the best 2-DOF baselines on them)
     as a function of a candidate's summaries, and the P-PI-FFFO's summaries."""
     fffo, bar = summaries("p-pi-fffo", on), best_2dof(on)
-    return (lambda summ: cost(summ, fffo, bar, draws)), fffo
+    return (lambda summ: cost(summ, fffo, bar, draws, behind_per_ms)), fffo
 
 
 def row(summ: dict[str, dict]) -> str:
@@ -174,14 +190,17 @@ def search(
     preview_brake: bool = False,
     validate: int = 0,
     zoh: bool = False,
+    deadband: bool = False,
+    behind_per_ms: float = BEHIND_PER_MS,
 ) -> dict[str, Any]:
     t0 = time.time()  # the recipe's wall time: baselines, start, search and validation
     training = training_draws(draws, seed)
     space = SPACE if identify else [x for x in SPACE if x[0] != "identify_prior_samples"]
     space = space + [PREVIEW_BRAKE] if preview_brake else space
+    space = space + [DEADBAND] if deadband else space
     start = {name: START[name] for name, *_ in space}
     make = functools.partial(controller, zoh=zoh)
-    score, fffo = scorer(training, draws)
+    score, fffo = scorer(training, draws, behind_per_ms)
     for name in ("p-pi-fffo", "p-pi-ag-2dof-la", "p-pi-ag-2dof-id-dd"):
         summ = fffo if name == "p-pi-fffo" else summaries(name, training)
         print(f"{name:20s} {row(summ)}  cost {score(summ):.1f}", flush=True)
@@ -196,7 +215,8 @@ def search(
     archive: list[tuple[float, dict, dict]] = [best]
     best = cma_minimise(start, space, objective, generations, seed, population, sigma=0.5, best=best,
                         describe=lambda summ: f"  {row(summ)}", archive=archive)  # fmt: skip
-    validation = select_on_validation(archive, validate, training_draws(draws, seed, VALIDATION_OFFSET), draws, make)
+    validation = select_on_validation(archive, validate, training_draws(draws, seed, VALIDATION_OFFSET), draws, make,
+                                      behind_per_ms)  # fmt: skip
     if validation:
         best = min(validation, key=lambda v: v["training_cost"] + v["validation_cost"])["entry"]
     result = {
@@ -204,6 +224,8 @@ def search(
         "identify": identify,
         "preview_brake": preview_brake,
         "zoh": zoh,
+        "deadband": deadband,
+        "behind_per_ms": behind_per_ms,
         "draws": draws,
         "training_seeds": sorted({sd for pairs in training.values() for sd, _ in pairs}),
         "training_draws": training,
@@ -229,6 +251,7 @@ def select_on_validation(
     validation: dict[str, list[tuple[int, str]]],
     draws: str,
     make: Callable[[dict[str, float]], PPIAG2DOFIDDD],
+    behind_per_ms: float = BEHIND_PER_MS,
 ) -> list[dict[str, Any]]:
     """The ``k`` points of lowest training cost in ``archive``, each made by ``make`` and
     scored on the validation draws against their own baselines (the same cost); the recipe
@@ -236,7 +259,7 @@ def select_on_validation(
     if k <= 0:
         return []
     t0 = time.time()
-    score, _ = scorer(validation, draws)
+    score, _ = scorer(validation, draws, behind_per_ms)
     out = []
     for entry in sorted(archive, key=lambda e: e[0])[:k]:
         summ = summaries(make(entry[1]), validation)
@@ -260,6 +283,18 @@ def main() -> None:
         help="search the braking share onto the look-ahead as well (trajectory_preview_accel_mm_s2)",
     )
     ap.add_argument("--zoh", action="store_true", help="the sampled-exact trajectory (trajectory_zoh) in the structure")
+    ap.add_argument(
+        "--deadband",
+        action="store_true",
+        help="search the delay-safe loop's FFFO deadband as well (delay_safe_fffo_deadband_mm, 1-15 µm, from 6 µm)",
+    )
+    ap.add_argument(
+        "--behind-weight",
+        type=float,
+        default=BEHIND_PER_MS,
+        metavar="W",
+        help="cost per ms by which a median or p90 is slower than the best 2-DOF baseline's on the same draws",
+    )
     ap.add_argument("--draws", choices=sorted(DRAWS), default="pair", help="training draws (see DRAWS)")
     ap.add_argument(
         "--validate",
@@ -273,7 +308,7 @@ def main() -> None:
     args = ap.parse_args()
     if args.evaluate is None:
         search(args.seed, args.generations, args.population, args.out, not args.no_identify, args.draws,
-               args.preview_brake, args.validate, args.zoh)  # fmt: skip
+               args.preview_brake, args.validate, args.zoh, args.deadband, args.behind_weight)  # fmt: skip
         return
     best = json.loads((args.out / "best.json").read_text())
     summ = summaries(make_controller(best["controller"]), {s: [(args.evaluate, "full")] for s in SUITES})
