@@ -20,7 +20,9 @@ benchmark's seed 0). The cost, per suite: median + p90/2 [ms] ("never" counts as
 the stops that never settle 2000 per unit of unsettled fraction (pair) or 100 each (wide), 30
 (pair) or 100 (wide) per rule break, 60 (``--behind-weight``) per ms by which the median or
 p90 is slower than the best 2-DOF baseline's on the same draws, and penalties for median /
-p90 overshoot above the P-PI-FFFO's own + 1 µm there (the parts of issue 22's bar).
+p90 overshoot above the P-PI-FFFO's own + 1 µm there (the parts of issue 22's bar);
+``--hinge``: the median + p90/2 term counts only what is slower than the best 2-DOF
+baseline's, so time below the bar earns nothing.
 ``--validate K``: the K points of lowest training cost are scored on the same kinds of draws
 200 seeds higher and the lowest sum of both costs is kept; ``--zoh``: the sampled-exact
 trajectory (``trajectory_zoh``) in the structure; ``--deadband``: the delay-safe loop's FFFO
@@ -148,11 +150,14 @@ def cost(
     best: dict[str, dict[str, float]],
     draws: str = "pair",
     behind_per_ms: float = BEHIND_PER_MS,
+    hinge: bool = False,
 ) -> float:
     per_unsettled, per_break = DRAWS[draws].per_unsettled, DRAWS[draws].per_break
     j = 0.0
     for s, r in summ.items():
-        j += 1e3 * min(r["median_settling_time_s"], 0.6) + 0.5e3 * min(r["p90_settling_time_s"], 0.6)
+        floor = {q: min(best[s][q], 0.6) if hinge else 0.0 for q in TIMES}  # --hinge: no credit below the bar
+        j += 1e3 * max(0.0, min(r["median_settling_time_s"], 0.6) - floor["median_settling_time_s"])
+        j += 0.5e3 * max(0.0, min(r["p90_settling_time_s"], 0.6) - floor["p90_settling_time_s"])
         unsettled = 1.0 - r["fraction_settled"]
         j += 2000.0 * unsettled if per_unsettled is None else per_unsettled * round(unsettled * r["moves"])
         j += per_break * r["rule_breaks"]
@@ -163,12 +168,12 @@ def cost(
 
 
 def scorer(
-    on: dict[str, list[tuple[int, str]]], draws: str, behind_per_ms: float = BEHIND_PER_MS
+    on: dict[str, list[tuple[int, str]]], draws: str, behind_per_ms: float = BEHIND_PER_MS, hinge: bool = False
 ) -> tuple[Callable[[dict], float], dict[str, dict]]:
     """The cost on these draws (against the P-PI-FFFO and the best 2-DOF baselines on them)
     as a function of a candidate's summaries, and the P-PI-FFFO's summaries."""
     fffo, bar = summaries("p-pi-fffo", on), best_2dof(on)
-    return (lambda summ: cost(summ, fffo, bar, draws, behind_per_ms)), fffo
+    return (lambda summ: cost(summ, fffo, bar, draws, behind_per_ms, hinge)), fffo
 
 
 def row(summ: dict[str, dict]) -> str:
@@ -192,6 +197,7 @@ def search(
     zoh: bool = False,
     deadband: bool = False,
     behind_per_ms: float = BEHIND_PER_MS,
+    hinge: bool = False,
 ) -> dict[str, Any]:
     t0 = time.time()  # the recipe's wall time: baselines, start, search and validation
     training = training_draws(draws, seed)
@@ -200,7 +206,7 @@ def search(
     space = space + [DEADBAND] if deadband else space
     start = {name: START[name] for name, *_ in space}
     make = functools.partial(controller, zoh=zoh)
-    score, fffo = scorer(training, draws, behind_per_ms)
+    score, fffo = scorer(training, draws, behind_per_ms, hinge)
     for name in ("p-pi-fffo", "p-pi-ag-2dof-la", "p-pi-ag-2dof-id-dd"):
         summ = fffo if name == "p-pi-fffo" else summaries(name, training)
         print(f"{name:20s} {row(summ)}  cost {score(summ):.1f}", flush=True)
@@ -216,7 +222,7 @@ def search(
     best = cma_minimise(start, space, objective, generations, seed, population, sigma=0.5, best=best,
                         describe=lambda summ: f"  {row(summ)}", archive=archive)  # fmt: skip
     validation = select_on_validation(archive, validate, training_draws(draws, seed, VALIDATION_OFFSET), draws, make,
-                                      behind_per_ms)  # fmt: skip
+                                      behind_per_ms, hinge)  # fmt: skip
     if validation:
         best = min(validation, key=lambda v: v["training_cost"] + v["validation_cost"])["entry"]
     result = {
@@ -226,6 +232,7 @@ def search(
         "zoh": zoh,
         "deadband": deadband,
         "behind_per_ms": behind_per_ms,
+        "hinge": hinge,
         "draws": draws,
         "training_seeds": sorted({sd for pairs in training.values() for sd, _ in pairs}),
         "training_draws": training,
@@ -252,6 +259,7 @@ def select_on_validation(
     draws: str,
     make: Callable[[dict[str, float]], PPIAG2DOFIDDD],
     behind_per_ms: float = BEHIND_PER_MS,
+    hinge: bool = False,
 ) -> list[dict[str, Any]]:
     """The ``k`` points of lowest training cost in ``archive``, each made by ``make`` and
     scored on the validation draws against their own baselines (the same cost); the recipe
@@ -259,7 +267,7 @@ def select_on_validation(
     if k <= 0:
         return []
     t0 = time.time()
-    score, _ = scorer(validation, draws, behind_per_ms)
+    score, _ = scorer(validation, draws, behind_per_ms, hinge)
     out = []
     for entry in sorted(archive, key=lambda e: e[0])[:k]:
         summ = summaries(make(entry[1]), validation)
@@ -295,6 +303,11 @@ def main() -> None:
         metavar="W",
         help="cost per ms by which a median or p90 is slower than the best 2-DOF baseline's on the same draws",
     )
+    ap.add_argument(
+        "--hinge",
+        action="store_true",
+        help="count a median or p90 only where it is slower than the best 2-DOF baseline's (no credit below the bar)",
+    )
     ap.add_argument("--draws", choices=sorted(DRAWS), default="pair", help="training draws (see DRAWS)")
     ap.add_argument(
         "--validate",
@@ -308,7 +321,7 @@ def main() -> None:
     args = ap.parse_args()
     if args.evaluate is None:
         search(args.seed, args.generations, args.population, args.out, not args.no_identify, args.draws,
-               args.preview_brake, args.validate, args.zoh, args.deadband, args.behind_weight)  # fmt: skip
+               args.preview_brake, args.validate, args.zoh, args.deadband, args.behind_weight, args.hinge)  # fmt: skip
         return
     best = json.loads((args.out / "best.json").read_text())
     summ = summaries(make_controller(best["controller"]), {s: [(args.evaluate, "full")] for s in SUITES})
