@@ -273,6 +273,7 @@ def controller_step(s, p, x_ref: float, u_residual: float) -> float:
         x_ref, w_ff, a_ff = trajectory_step(s, p, x_ref)
         u_ff = jm * a_ff + p[L.FF_C] * w_ff + fc * detmath.tanh(w_ff)
     e = x_ref - s[L.X_MEAS]
+    holding = x_ref == s[L.X_REF_PREV]  # the (trajectory's) reference did not move since the last period
     u_base = 0.0
     ev = 0.0
     v_clipped = False
@@ -292,13 +293,13 @@ def controller_step(s, p, x_ref: float, u_residual: float) -> float:
         u_base = (p[L.DD_KP] if safe else p[L.KP]) * ev + s[L.INT_V]
         if ctrl == L.CTRL_FFFO and (safe or not fallback):
             fhat = fffo_step(s, p, v_cmd, p[L.DD_TAU] if safe else p[L.NOM_F_TAU])
-            if not (safe and abs(e) < p[L.DD_DEADBAND] and x_ref == s[L.X_REF_PREV]):  # outside the deadband
+            if not (safe and holding and abs(e) < p[L.DD_DEADBAND]):  # outside the deadband
                 u_base += fhat
         if two_dof:
             u_base += u_ff
         kv_ag = p[L.AG_KV]
         landing = two_dof and p[L.LD_MM] > 0.0 and s[L.LD_CREEP] != 0.0  # the short target creeps in
-        if kv_ag > 0.0 and (mode == 1.0 or not fallback) and (x_ref == s[L.X_REF_PREV] or landing):
+        if kv_ag > 0.0 and (mode == 1.0 or not fallback) and (holding or landing):
             lim = p[L.AG_LIMIT]
             u_base += min(lim, max(-lim, kv_ag * (p[L.AG_C] * e - s[L.V_MEAS])))
     s[L.U_BASE] = u_base
@@ -315,7 +316,6 @@ def controller_step(s, p, x_ref: float, u_residual: float) -> float:
         aw = p[L.ANTIWINDUP] != 0.0
         if not (aw and saturated and ev * u > 0.0):
             s[L.INT_V] += p[L.KI] * ev * ts
-        holding = x_ref == s[L.X_REF_PREV]
         if ctrl == L.CTRL_PIPI and holding and not (aw and (v_clipped or saturated) and e * u > 0.0):
             s[L.INT_X] += p[L.IGAIN] * e * ts
     if fallback:
