@@ -1,5 +1,5 @@
-"""The delay-safe loop's FFFO deadband (docs/agents.md, "A deadband for the delay-safe loop's
-observer"), on training draws only.
+"""The delay-safe loop's FFFO deadband (docs/benchmark.md, "The delay-safe loop's FFFO
+deadband"), on training draws only.
 
     python docs/experiments/delay_safe_deadband.py
 
@@ -14,7 +14,7 @@ p90 overshoot [µm], and how many stops never settle with more than ten band cro
 
 from __future__ import annotations
 
-from delay_safe_feed_forward import SEEDS, cell, start
+from delay_safe_feed_forward import SEEDS, cell, cell_of, start
 
 from presliding_env.benchmark import evaluate
 
@@ -24,9 +24,9 @@ SETTINGS = [(db, 0.006, 50.0) for db in (0.0, 0.003, 0.005, 0.006, 0.008, 0.01, 
 ]  # fmt: skip
 
 
-def unsettled(spec: dict, scenarios: list) -> str:
+def unsettled(records: list[dict]) -> str:
     """Stops that never settle: hunting (more than ten band crossings) / slow."""
-    bad = [r for r in evaluate(spec, scenarios, seeds=[0]) if not r["settled"]]
+    bad = [r for r in records if not r["settled"]]
     hunting = sum(r["zero_crossings"] > 10 for r in bad)
     return f"{hunting} / {len(bad) - hunting}"
 
@@ -36,9 +36,9 @@ def main() -> None:
     for db, kp, p in SETTINGS:
         spec = {"controller": "p-pi-ag-2dof-id-dd", "delay_safe_fffo_deadband_mm": db, "delay_safe_kp": kp,
                 "delay_safe_p": p}  # fmt: skip
-        cells = [cell(spec, scs, breaks=False) for scs in delayed.values()]
-        print(f"| {db * 1e3:g} | {kp}, {p:g} | {unsettled(spec, delayed['duty'])} | " + " | ".join(cells) + " |",
-              flush=True)  # fmt: skip
+        duty = evaluate(spec, delayed["duty"], seeds=[0])
+        cells = [cell_of(duty, breaks=False), cell(spec, delayed["robust"], breaks=False)]
+        print(f"| {db * 1e3:g} | {kp}, {p:g} | {unsettled(duty)} | " + " | ".join(cells) + " |", flush=True)
 
 
 if __name__ == "__main__":

@@ -40,7 +40,12 @@ def delayed_plants(seeds: tuple[int, ...] = SEEDS) -> dict[str, list]:
 
 def cell(spec: Any, scenarios: list, breaks: bool = True) -> str:
     """Settled, median / p90 ms, [rule breaks,] median / p90 [/ max] overshoot µm of spec on scenarios."""
-    r = summarize(evaluate(spec, scenarios, seeds=[0]))[0]
+    return cell_of(evaluate(spec, scenarios, seeds=[0]), breaks)
+
+
+def cell_of(records: list[dict], breaks: bool = True) -> str:
+    """:func:`cell` of records already measured."""
+    r = summarize(records)[0]
     times = f"{r['fraction_settled'] * 100:.0f} %, {_ms(r['median_settling_time_s'])} / {_ms(r['p90_settling_time_s'])}"
     over = f"{r['median_overshoot_mm'] * 1e3:.1f} / {r['p90_overshoot_mm'] * 1e3:.1f}"
     if not breaks:
