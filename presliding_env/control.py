@@ -758,6 +758,12 @@ class PPIAG2DOFLA(PPIAG2DOF):
     trajectory_accel_mm_s2: float = field(default_factory=lambda: two_dof_accel(share=PPI_AG_2DOF_LA_SHARE))
 
 
+# P-PI-AG-2DOF-ID-DD's FFFO deadband in the delay-safe loop [mm]: of 3-20 µm, the middle of the
+# 3-8 µm that leave no delayed stop of the training draws hunting in the nut's gap
+# (docs/experiments/delay_safe_deadband.py, seeds 1100-1105 and 1400-1419, never seed 0).
+DELAY_SAFE_DEADBAND_MM = 0.006
+
+
 @dataclass(frozen=True)
 class PPIAG2DOFIDDD(PPIAG2DOFID, PPIFFFO):
     """P-PI-AG-2DOF-ID that tells whether its drive computes one period late and, if so, runs
@@ -765,11 +771,14 @@ class PPIAG2DOFIDDD(PPIAG2DOFID, PPIFFFO):
     0.5 Nm or more from rest, P-PI-AG-2DOF-ID without the approach gain; then, from the next
     period's encoder response, either P-PI-AG-2DOF-ID (no delay) or, for the rest of the run,
     P-PI-FFFO with kp 0.006, P 50 and a 50 ms residual filter, the setting that settled most
-    delayed stops of the training draws (docs/benchmark.md, "Delay fallback: P-PI-AG-2DOF-ID-DD")."""
+    delayed stops of the training draws (docs/benchmark.md, "Delay fallback: P-PI-AG-2DOF-ID-DD"),
+    and no FFFO torque while the reference holds within 6 µm (``delay_safe_fffo_deadband_mm``;
+    docs/benchmark.md, "The delay-safe loop's FFFO deadband")."""
 
     name: ClassVar[str] = "p-pi-ag-2dof-id-dd"
     kind: ClassVar[int] = L.CTRL_FFFO
     delay_fallback: bool = True
+    delay_safe_fffo_deadband_mm: float = DELAY_SAFE_DEADBAND_MM
 
 
 @dataclass(frozen=True)

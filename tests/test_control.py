@@ -254,17 +254,20 @@ def test_the_delay_safe_fffo_deadband_stops_the_motor_hunting_in_the_gap(distanc
     it across the gap and back, out of the band, for the whole 0.5 s hold (measured: 41-42
     zero crossings, still out of the band 4 ms before the end).  With
     ``delay_safe_fffo_deadband_mm`` (no FFFO torque while the reference holds within 6 µm) the
-    same stop settles within 10 ms and stays (measured 6.5-7.5 ms)."""
+    same stop settles within 10 ms and stays (measured 6.5-7.5 ms); P-PI-AG-2DOF-ID-DD has it
+    at 6 µm by default."""
     axis, friction, sensors = _gap_hunting_plant()
     ref = pe.settling_move(distance, start_mm=216.0, hold_s=0.5, approach_mm=approach, settle_before_s=0.5)
     last_out = {}
-    for deadband in (0.0, 0.006):
-        ctrl = pe.make_controller({"controller": "p-pi-ag-2dof-id-dd", "delay_safe_fffo_deadband_mm": deadband})
+    assert pe.make_controller("p-pi-ag-2dof-id-dd").delay_safe_fffo_deadband_mm == 0.006
+    for deadband in (0.0, None):  # off, and P-PI-AG-2DOF-ID-DD as it ships
+        extra = {} if deadband is None else {"delay_safe_fffo_deadband_mm": deadband}
+        ctrl = pe.make_controller({"controller": "p-pi-ag-2dof-id-dd", **extra})
         tr = pe.simulate(ref, ctrl, axis=axis, friction=friction, sensors=sensors)
         assert tr.final_state[L.DD_MODE] == 2.0  # the delay was read: the delay-safe loop ran
         tail = tr.error_mm[ref.moves[-1].end_step :]
         last_out[deadband] = float(np.flatnonzero(np.abs(tail) > 0.01)[-1]) * ref.dt
-    assert last_out[0.0] > 0.45 and last_out[0.006] < 0.01, last_out
+    assert last_out[0.0] > 0.45 and last_out[None] < 0.01, last_out
 
 
 def test_the_delay_safe_fffo_deadband_leaves_an_undelayed_run_unchanged():

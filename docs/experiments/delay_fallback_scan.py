@@ -26,6 +26,7 @@ from presliding_env.control import make_controller
 from presliding_env.params import SensorParams
 
 SEEDS = (1000, 1001, 1002)
+NO_DEADBAND = {"delay_safe_fffo_deadband_mm": 0.0}  # this scan chose the delay-safe loop before the deadband
 COUNTS = (2, 3, 4, 6)
 KPS = (0.004, 0.005, 0.006, 0.008, 0.01)
 PS = (30.0, 40.0, 50.0, 70.0, 100.0)
@@ -58,7 +59,7 @@ def main() -> None:
     print("| at rest | `robust` | `duty` |")
     print("|---|---|---|")
     for n in COUNTS:
-        v = verdicts({"controller": "p-pi-ag-2dof-id-dd", "delay_rest_mm": n * count})
+        v = verdicts({"controller": "p-pi-ag-2dof-id-dd", "delay_rest_mm": n * count, **NO_DEADBAND})
         cells = [", ".join(f"{d}→{m}: {k}" for (d, m), k in sorted(v[s].items())) for s in ("robust", "duty")]
         print(f"| ≤ {n} counts | " + " | ".join(cells) + " |", flush=True)
     print("\n2. the delay-safe loop: delayed stops of `robust` + `duty`; all `robust` stops\n")
@@ -66,7 +67,7 @@ def main() -> None:
     print("|---|---|---|---|---|")
     best = None
     for kp, p, tau in itertools.product(KPS, PS, TAUS_S):
-        spec = {"controller": "p-pi-ag-2dof-id-dd", "delay_safe_kp": kp, "delay_safe_p": p,
+        spec = {"controller": "p-pi-ag-2dof-id-dd", **NO_DEADBAND, "delay_safe_kp": kp, "delay_safe_p": p,
                 "delay_safe_residual_filter_s": tau}  # fmt: skip
         records = {s: evaluate(spec, s, seeds=SEEDS, name="dd") for s in ("robust", "duty")}
         delayed = [r for rs in records.values() for r in rs if delay_of(r) == "1-period delay"]

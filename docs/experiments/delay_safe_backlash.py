@@ -17,6 +17,8 @@ import dataclasses
 
 from delay_safe_feed_forward import cell, start
 
+NO_DEADBAND = {"delay_safe_fffo_deadband_mm": 0.0}  # measured before the deadband (docs/agents.md)
+
 GAINS = ((0.006, 50.0), (0.01, 100.0))
 AXES = {"suite's axis": {}, "no backlash": {"backlash_mm": 0.0}, "rigid": {"kind": "rigid"}}
 
@@ -25,7 +27,7 @@ def main() -> None:
     delayed = start(__doc__, ("axis", "delay-safe kp, P"))
     for axis_name, change in AXES.items():
         for kp, p in GAINS:
-            spec = {"controller": "p-pi-ag-2dof-id-dd", "delay_safe_kp": kp, "delay_safe_p": p}
+            spec = {"controller": "p-pi-ag-2dof-id-dd", **NO_DEADBAND, "delay_safe_kp": kp, "delay_safe_p": p}
             cells = [cell(spec, [dataclasses.replace(sc, axis=dataclasses.replace(sc.axis, **change)) for sc in scs],
                           breaks=False) for scs in delayed.values()]  # fmt: skip
             print(f"| {axis_name} | {kp}, {p:g} | " + " | ".join(cells) + " |", flush=True)
