@@ -32,7 +32,9 @@ Writes the best parameters and the controller they make to ``--out``/best.json; 
 SEED`` measures that controller on SEED's full suites. Wall time on two cores: 9.7–10.9 min
 for 25 generations of ``pair``, 10.1 min for 22 of ``wide`` and 8.7 min for 21 of ``wide`` with
 ``--preview-brake``, 7.9–9.5 min for 17 of ``wide`` with ``--preview-brake --validate 10``
-(with ``--zoh`` too: 8.6–9.3 min; with ``--zoh --deadband``: 7.9–9.6 min); needs the
+(with ``--zoh`` too: 8.6–9.3 min; with ``--zoh --deadband``: 7.9–9.6 min); on a machine with
+0.57–0.63× that throughput (docs/speed.md), 13.2 min for 17 and 9.0–11.0 min for 11 generations
+with ``--preview-brake --validate 10 --deadband``; needs the
 ``limit`` extra (cmaes). Score a result against the bar with ``half_gap_scorecard.py
 --searched``.
 """
@@ -79,6 +81,7 @@ def controller(d: dict[str, float], zoh: bool = False) -> PPIAG2DOFIDDD:
     in it: no online identification; with ``preview_share``: the braking floor onto the
     look-ahead as that share; ``zoh``: the sampled-exact trajectory, ``trajectory_zoh``)."""
     rest = {k: v for k, v in d.items() if k not in ("share", "look_ahead", "preview_share")}
+    rest.setdefault("delay_safe_fffo_deadband_mm", 0.0)  # without --deadband: the loop as searched before it
     if zoh:
         rest["trajectory_zoh"] = True
     if "preview_share" in d:
