@@ -110,10 +110,15 @@ def _cli(*args):
     return subprocess.run([sys.executable, "-m", "agents", *args], capture_output=True, text=True, cwd=ROOT)
 
 
-def test_cli_help_bad_argument_missing_model():
-    for cmd in ("train", "evaluate", "compare", "curves", "sweep", "ship"):
-        r = _cli(cmd, "--help")
-        assert r.returncode == 0 and "usage" in r.stdout
+def test_cli_help_bad_argument_missing_model(capsys):
+    from agents.__main__ import main
+
+    for cmd in ("train", "evaluate", "compare", "curves", "sweep", "ship"):  # in this process: a start-up each is 1 s
+        with pytest.raises(SystemExit) as exit_:
+            main([cmd, "--help"])
+        assert exit_.value.code == 0 and "usage" in capsys.readouterr().out
+    r = _cli("--help")  # and once as the command a user types
+    assert r.returncode == 0 and "usage" in r.stdout
     r = _cli("train", "--algo", "dqn")
     assert r.returncode == 2 and "invalid choice" in r.stderr
     r = _cli("train", "--env", "CartPole-v1", "--timesteps", "10")

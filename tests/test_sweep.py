@@ -38,12 +38,12 @@ def test_a_sweep_and_a_tune_on_one_local_ray_cluster(tmp_path):
     one process, as a script calling both would: the tune reuses the sweep's local Ray cluster
     (one start-up instead of two)."""
     out, tuned = tmp_path / "sweep", tmp_path / "tune"
-    fixed = ["learning_starts=32", "buffer_size=2000", "eval_freq=150", "checkpoint_freq=150", "n_envs=1"]
-    tune = ["tune", "--algo", "sac", "--trials", "2", "--timesteps", "300", "--out", str(tuned), "--hyperparams",
+    fixed = ["learning_starts=32", "buffer_size=2000", "eval_freq=50", "checkpoint_freq=50", "n_envs=1"]
+    tune = ["tune", "--algo", "sac", "--trials", "2", "--timesteps", "100", "--out", str(tuned), "--hyperparams",
             *fixed]  # fmt: skip
     code = (
         "import sys\nfrom agents.__main__ import main\n"
-        f"rc = main({_sweep(out, 300, 150)[3:]!r})\nprint('sweep exit', rc, flush=True)\n"
+        f"rc = main({_sweep(out, 100, 50)[3:]!r})\nprint('sweep exit', rc, flush=True)\n"
         f"sys.exit(rc or main({tune!r}))"
     )
     r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=ENV, capture_output=True, text=True, timeout=900)
@@ -51,13 +51,14 @@ def test_a_sweep_and_a_tune_on_one_local_ray_cluster(tmp_path):
     sweep_out, tune_out = r.stdout.split("sweep exit 0")
     for seed in (0, 1):
         run = out / f"sac-seed{seed}"
-        assert (run / "model.zip").exists() and _evaluations(run) == [150, 300]
+        assert (run / "model.zip").exists() and _evaluations(run) == [50, 100]
         assert json.loads((run / "config.json").read_text())["seed"] == seed
     assert (out / "learning_curves.png").stat().st_size > 10_000
     assert sweep_out.count("| sac-seed") == 2 and "| IQM of 2 [95 % CI] | settle |" in sweep_out  # per-seed table
     from agents.model_io import load_agent
 
-    assert load_agent(out / "sac-seed1").model.num_timesteps == 300  # a trial's folder is an agents run
+    final = load_agent(out / "sac-seed1", prefer_best=False)  # a trial's folder is an agents run
+    assert final.model.num_timesteps == 100
     best = json.loads((tuned / "best.json").read_text())
     assert best["trials"] == 2 and set(best["best_config"]) >= {"learning_rate", "gamma", "net_width"}
     assert len(list(tuned.glob("trial-*/config.json"))) == 2  # every trial is an agents run folder

@@ -1,0 +1,30 @@
+"""Session set-up shared by every test module."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+
+
+def pytest_sessionstart(session):
+    """Before the workers start (xdist's own set-up runs after this hook): compile the numba
+    kernels once, their two groups side by side (tests/warm_kernels.py).  Skipped in the
+    workers, which then find the cache warm, and when only collecting."""
+    config = session.config
+    if hasattr(config, "workerinput") or config.getoption("collectonly", False):
+        return
+    t0 = time.perf_counter()
+    procs = [subprocess.Popen([sys.executable, str(HERE / "warm_kernels.py"), g], cwd=HERE.parent,
+                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+             for g in ("loop", "envs")]  # fmt: skip
+    failed = [out for p in procs if (out := p.communicate()[0]) and p.returncode]
+    reporter = config.pluginmanager.get_plugin("terminalreporter")
+    if reporter is not None:
+        note = f"numba kernels warmed in {time.perf_counter() - t0:.1f} s"
+        if failed:
+            note += f"; a group failed (its tests will say why):\n{failed[0][-2000:]}"
+        reporter.write_line(note)
