@@ -8,7 +8,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from baselines.report import format_table, plot_settling_ecdf, write_json
+from baselines.report import check_output, format_table, plot_settling_ecdf, write_json
 from presliding_env.benchmark import LIMIT, add_normalised_scores, evaluate, summarize
 from presliding_env.oracle import has_stored_plans
 
@@ -81,6 +81,8 @@ def run_compare(
     echo: Any = print,
 ) -> dict[str, list[dict[str, Any]]]:
     """Tables (printed through ``echo``), JSON and plot for every suite; returns the records."""
+    check_output(json_path, "--json")  # before the run, not after it
+    check_output(plot_path, "--plot")
     by_suite = {}
     for suite in suites:
         t0 = time.perf_counter()

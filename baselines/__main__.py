@@ -10,7 +10,7 @@ import time
 from pathlib import Path
 
 from baselines.cli_args import name_list, parse_seeds
-from baselines.report import format_table, output_note, plot_settling_vs_distance, write_csv, write_json
+from baselines.report import check_output, format_table, output_note, plot_settling_vs_distance, write_csv, write_json
 from presliding_env.benchmark import LIMIT, SUITES, add_normalised_scores, evaluate, summarize
 from presliding_env.control import CONTROLLERS as REGISTERED
 from presliding_env.oracle import has_stored_plans
@@ -43,6 +43,8 @@ def positive_mm(text: str) -> float:
 
 
 def cmd_benchmark(args: argparse.Namespace) -> int:
+    for option, path in (("--json", args.json), ("--csv", args.csv), ("--plot", args.plot)):
+        check_output(path, option)  # before the run, not after it
     records = []
     t0 = time.perf_counter()
     for c in args.controllers:
@@ -80,6 +82,7 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
 
 
 def cmd_ilc(args: argparse.Namespace) -> int:
+    check_output(args.plot, "--plot")
     from presliding_env.ilc import ILC
     from presliding_env.references import paper_profile
 
@@ -286,6 +289,7 @@ def build_parser() -> argparse.ArgumentParser:
 def cmd_identify(args: argparse.Namespace) -> int:
     from presliding_env import identify as idf
 
+    check_output(args.out, "--out")
     if args.simulate:
         written = idf.write_log(idf.tracking_experiment(), args.log)
         print(f"wrote {written} (the tracking experiment on the default axis)")

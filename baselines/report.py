@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import os
 from pathlib import Path
 from typing import Any
 
@@ -75,6 +76,32 @@ def _rules_note(row: dict[str, Any]) -> str:
     if row.get("max_overrun_mm", 0.0) > MAX_OVERRUN_MM:
         broke.append(f"passed the target by up to {1e3 * row['max_overrun_mm']:.1f} µm while the reference moved")
     return f"rules: {_row_label(row)} broke them on {row['rule_breaks']} of {row['moves']} moves ({'; '.join(broke)})"
+
+
+NAME_MAX = 255  # bytes in one file or folder name on every common file system
+
+
+def check_output(path: Path | None, option: str) -> None:
+    """Raise the OSError that writing ``path`` (given as ``option``) would raise later, before
+    a run whose result it is meant to keep: an existing folder at the path, a file where a folder
+    goes, a folder without write permission, a name longer than the file system allows.  Makes
+    nothing; ``None`` passes."""
+    if path is None:
+        return
+    path = Path(path)
+    for part in path.parts:  # before any call on the path: those raise on a name too long themselves
+        if len(os.fsencode(part)) > NAME_MAX:
+            raise OSError(f"{option} {path}: the name {part[:20]}… is longer than {NAME_MAX} bytes")
+    existing = path.parent
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if path.is_dir():
+        raise IsADirectoryError(f"{option} {path} is a folder; give a file name")
+    if not existing.is_dir():
+        raise NotADirectoryError(f"{option} {path}: {existing} is a file, not a folder")
+    target = path if path.exists() else existing
+    if not os.access(target, os.W_OK | (0 if path.exists() else os.X_OK)):
+        raise PermissionError(f"{option} {path}: {target} is not writable")
 
 
 def output_note(path: Path) -> str:

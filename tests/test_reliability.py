@@ -320,6 +320,32 @@ def test_io_errors_are_one_line(tmp_path, capsys):
     assert "is not a readable VecNormalize pickle" in capsys.readouterr().err
 
 
+def test_an_output_that_cannot_be_written_stops_the_cli_before_its_run(tmp_path, capsys):
+    """--json / --csv / --plot / --out are checked before the benchmark, ILC or identification
+    starts (a run of minutes would otherwise end in the write error); nothing is made."""
+    from baselines.__main__ import main as baselines_main
+    from baselines.report import check_output
+
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    bad = {
+        tmp_path: "is a folder; give a file name",
+        blocker / "a" / "r.json": f"{blocker} is a file, not a folder",
+        tmp_path / ("x" * 300 + ".json"): "is longer than 255 bytes",
+    }
+    for path, match in bad.items():
+        with pytest.raises(OSError, match=match):
+            check_output(path, "--json")
+    check_output(tmp_path / "new" / "deeper" / "r.json", "--json")  # a missing folder is made when written
+    assert not (tmp_path / "new").exists()
+    for argv in (["benchmark", "--csv", str(blocker / "r.csv")], ["ilc", "--plot", str(tmp_path)],
+                 ["identify", "--simulate", str(tmp_path / "log.npz"), "--out", str(blocker / "f.json")]):  # fmt: skip
+        assert baselines_main(argv) == 2
+        out, err = capsys.readouterr()
+        assert err.startswith("error: ") and len(err.strip().splitlines()) == 1 and out == "", (argv, out, err)
+    assert not (tmp_path / "log.npz").exists()
+
+
 def test_curves_says_the_file_it_wrote(tmp_path, capsys):
     from agents.train import train
 
