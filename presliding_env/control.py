@@ -164,6 +164,12 @@ def trajectory_step(s, p, x_ref: float):
     gentlest deceleration that still stops within that share of the horizon, but at least
     ``TG_PREVIEW_ACCEL`` and at most A; it speeds up at A as before.
 
+    Braking plan (``TG_PLAN`` on, with ``TG_PREVIEW_ACCEL``): once the look-ahead point has
+    stopped, the braking rate is decided once for the move (:func:`brake_plan`): the full A if
+    the trajectory cannot reach the point before the reference does even at A (short, fast
+    moves: time-optimal), else the gentle rate above (it would arrive early).  Until the
+    look-ahead point stops, and at the start of a run (no history: taken as late), as above.
+
     Sampled-exact (``TG_ZOH`` on): the same target, advanced by :func:`zoh_advance`, and the
     velocity returned is the trajectory's mean velocity over the last period.
     """
@@ -172,15 +178,27 @@ def trajectory_step(s, p, x_ref: float):
         s[L.TG_R], s[L.TG_W], s[L.TG_READY] = x_ref, 0.0, 1.0
         s[L.LD_XREF], s[L.LD_OFFSET], s[L.LD_CREEP] = x_ref, 0.0, 1.0
         s[L.PV_PREV] = x_ref
+        s[L.PV_AHEAD_PREV], s[L.PV_STILL], s[L.PV_PLAN] = s[L.PV_AHEAD], p[L.TG_PREVIEW], 0.0  # no history: late
     r, w = s[L.TG_R], s[L.TG_W]
     a_brake = a_max
     x_prev = s[L.PV_PREV]
     moving = x_ref != x_prev  # the reference itself moved since the last period
     s[L.PV_PREV] = x_ref
+    if p[L.TG_PLAN] != 0.0:
+        if s[L.PV_AHEAD] != s[L.PV_AHEAD_PREV]:  # the look-ahead point moves: no plan yet
+            s[L.PV_STILL], s[L.PV_PLAN] = 0.0, 0.0
+        else:
+            s[L.PV_STILL] += 1.0
+        s[L.PV_AHEAD_PREV] = s[L.PV_AHEAD]
     if p[L.TG_PREVIEW] > 0.0 and moving:  # chase where the reference will be H periods on
         if p[L.TG_PREVIEW_ACCEL] > 0.0:  # brake as gently as stops within PREVIEW_BRAKE_SHARE of the horizon
             v_ref = abs(x_ref - x_prev) / ts
             a_brake = min(a_max, max(p[L.TG_PREVIEW_ACCEL], v_ref / (PREVIEW_BRAKE_SHARE * p[L.TG_PREVIEW] * ts)))
+            if p[L.TG_PLAN] != 0.0 and s[L.PV_STILL] > 0.0:  # the look-ahead point has stopped: decide once
+                if s[L.PV_PLAN] == 0.0:
+                    t_left = max(p[L.TG_PREVIEW] - s[L.PV_STILL], 0.0) * ts  # until the reference gets there
+                    s[L.PV_PLAN] = brake_plan(s[L.PV_AHEAD] - r, w, t_left, a_max, a_brake, p[L.V_MAX])
+                a_brake = s[L.PV_PLAN]
         x_ref = s[L.PV_AHEAD]
     if p[L.LD_MM] > 0.0:
         if x_ref != s[L.LD_XREF]:  # the reference moves: aim short again, on the side it comes from
@@ -213,6 +231,32 @@ def trajectory_step(s, p, x_ref: float):
         a = (w_new - w) / ts
     s[L.TG_R], s[L.TG_W], s[L.TG_A] = r + w_new * ts, w_new, a
     return r, w, a  # where the trajectory is now (the encoder's instant) and its next acceleration
+
+
+@kernel
+def arrival_time(d: float, w: float, a_up: float, a_down: float, v_max: float) -> float:
+    """Time for the trajectory to stop d (> 0) ahead from speed w (≥ 0, toward it): speed up at
+    a_up to the braking curve of a_down, then brake (cruising at v_max if it gets there);
+    infinite if it cannot stop within d."""
+    if w * w > 2.0 * a_down * d:
+        return math.inf
+    vp = math.sqrt((d + w * w / (2.0 * a_up)) / (0.5 / a_up + 0.5 / a_down))
+    if vp <= v_max:
+        return (vp - w) / a_up + vp / a_down
+    cruise = d - (v_max * v_max - w * w) / (2.0 * a_up) - v_max * v_max / (2.0 * a_down)
+    return (v_max - w) / a_up + v_max / a_down + cruise / v_max
+
+
+@kernel
+def brake_plan(d: float, w: float, t_left: float, a_max: float, a_gentle: float, v_max: float) -> float:
+    """The braking onto a look-ahead point that has just stopped d ahead of the trajectory
+    (velocity w), decided once: a_max if even so the trajectory cannot get there before the
+    reference does (t_left from now), or if it moves away; a_gentle if it would arrive early."""
+    if d * w < 0.0 or d == 0.0:
+        return a_max
+    if arrival_time(abs(d), abs(w), a_max, a_max, v_max) >= t_left:
+        return a_max
+    return a_gentle
 
 
 @kernel
@@ -411,6 +455,12 @@ class Controller:
         "the horizon at the reference's speed, at least this (0: off, trajectory_accel_mm_s2)", "mm/s²",
         low=0, high=1e8,
     )  # fmt: skip
+    trajectory_brake_plan: bool = param(
+        False,
+        "... and decided once per move, when the look-ahead point stops: at the full rate if the "
+        "trajectory cannot get there before the reference even so, else the gentle one (needs "
+        "trajectory_preview_accel_mm_s2)",
+    )
     trajectory_zoh: bool = param(
         False, "2-DOF: the trajectory advances by the mean of its velocities, as the plant does under the held "
         "feed-forward torque, so the nominal plant follows it exactly; the velocity feed-forward is its mean "
@@ -458,6 +508,12 @@ class Controller:
                 f"{type(self).__name__}.trajectory_preview_accel_mm_s2={self.trajectory_preview_accel_mm_s2!r} "
                 "needs the look-ahead (trajectory_preview_periods > 0) on a 2-DOF trajectory "
                 "(trajectory_accel_mm_s2 > 0); it limits braking onto the look-ahead"
+            )
+        if self.trajectory_brake_plan and self.trajectory_preview_accel_mm_s2 <= 0.0:
+            raise ValueError(
+                f"{type(self).__name__}.trajectory_brake_plan=True needs the gentle braking onto the look-ahead "
+                f"it chooses between (trajectory_preview_accel_mm_s2 > 0); got "
+                f"trajectory_preview_accel_mm_s2={self.trajectory_preview_accel_mm_s2!r}"
             )
         if self.trajectory_zoh and self.trajectory_accel_mm_s2 <= 0.0:
             raise ValueError(

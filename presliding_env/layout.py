@@ -46,7 +46,21 @@ U_BASE, INT_V, INT_X, V_CMD, SATURATED, X_REF_PREV = STATE.block(
     "SATURATED",  # 1.0 if the last command was clipped to the torque limit
     "X_REF_PREV",  # position reference of the previous period [mm] (the trajectory's, 2-DOF)
 )
-TG_R, TG_W, TG_A, TG_READY, LD_XREF, LD_DIR, LD_OFFSET, LD_CREEP, PV_AHEAD, PV_PREV = STATE.block(
+(
+    TG_R,
+    TG_W,
+    TG_A,
+    TG_READY,
+    LD_XREF,
+    LD_DIR,
+    LD_OFFSET,
+    LD_CREEP,
+    PV_AHEAD,
+    PV_PREV,
+    PV_AHEAD_PREV,
+    PV_STILL,
+    PV_PLAN,
+) = STATE.block(
     "trajectory",  # 2-DOF: the acceleration-limited trajectory the loop tracks (control.trajectory_step)
     "TG_R",  # its position [mm]
     "TG_W",  # its velocity [mm/s]
@@ -58,6 +72,9 @@ TG_R, TG_W, TG_A, TG_READY, LD_XREF, LD_DIR, LD_OFFSET, LD_CREEP, PV_AHEAD, PV_P
     "LD_CREEP",  # 1.0 once the trajectory has reached its short target (the offset then decays)
     "PV_AHEAD",  # preview: the reference TG_PREVIEW periods ahead, set by the caller [mm]
     "PV_PREV",  # the reference of the previous period [mm]
+    "PV_AHEAD_PREV",  # the look-ahead point of the previous period [mm]
+    "PV_STILL",  # periods since the look-ahead point last moved
+    "PV_PLAN",  # the braking rate chosen once the look-ahead point stopped [mm/s^2] (0 = not yet)
 )
 (
     ID_X2,
@@ -147,19 +164,22 @@ CTRL, KP, KI, PGAIN, IGAIN, ANTIWINDUP, AG_KV, AG_C, AG_LIMIT = PARAMS.block(
     ("AG_C", "approach_c"),  # its velocity command per mm of error [1/s]
     ("AG_LIMIT", "approach_limit_nm"),  # its torque limit [Nm]
 )
-TG_ACCEL, FF_M, FF_C, FF_FC, LD_MM, LD_TAU, ID_ON, ID_PRIOR, TG_PREVIEW, TG_PREVIEW_ACCEL, TG_ZOH = PARAMS.block(
-    "two_dof",  # 2-DOF feed-forward from the nominal model (0 = off)
-    ("TG_ACCEL", "trajectory_accel_mm_s2"),  # acceleration limit of the tracked trajectory [mm/s^2]
-    ("FF_M", "ff_inertia"),  # torque feed-forward: inertia x trajectory acceleration [Nm s^2/mm]
-    ("FF_C", "ff_viscous"),  # + viscous x trajectory velocity [Nm s/mm]
-    ("FF_FC", "ff_coulomb_nm"),  # + Coulomb level x tanh(velocity / 1 mm/s) [Nm]
-    ("LD_MM", "landing_offset_mm"),  # the trajectory stops this far short of a holding reference [mm] (0 = off)
-    ("LD_TAU", "landing_tau_s"),  # ... then closes the offset with this time constant [s]
-    ("ID_ON", "identify_inertia"),  # 1.0 = feed-forward and trajectory from the online estimate
-    ("ID_PRIOR", "identify_prior_samples"),  # weight of the nominal model, in samples
-    ("TG_PREVIEW", "trajectory_preview_periods"),  # the trajectory chases the reference this far ahead
-    ("TG_PREVIEW_ACCEL", "trajectory_preview_accel_mm_s2"),  # ... floor of its braking onto it (0 = TG_ACCEL)
-    ("TG_ZOH", "trajectory_zoh"),  # 1.0 = the trajectory moves as the plant under a held torque (trapezoid)
+TG_ACCEL, FF_M, FF_C, FF_FC, LD_MM, LD_TAU, ID_ON, ID_PRIOR, TG_PREVIEW, TG_PREVIEW_ACCEL, TG_ZOH, TG_PLAN = (
+    PARAMS.block(
+        "two_dof",  # 2-DOF feed-forward from the nominal model (0 = off)
+        ("TG_ACCEL", "trajectory_accel_mm_s2"),  # acceleration limit of the tracked trajectory [mm/s^2]
+        ("FF_M", "ff_inertia"),  # torque feed-forward: inertia x trajectory acceleration [Nm s^2/mm]
+        ("FF_C", "ff_viscous"),  # + viscous x trajectory velocity [Nm s/mm]
+        ("FF_FC", "ff_coulomb_nm"),  # + Coulomb level x tanh(velocity / 1 mm/s) [Nm]
+        ("LD_MM", "landing_offset_mm"),  # the trajectory stops this far short of a holding reference [mm] (0 = off)
+        ("LD_TAU", "landing_tau_s"),  # ... then closes the offset with this time constant [s]
+        ("ID_ON", "identify_inertia"),  # 1.0 = feed-forward and trajectory from the online estimate
+        ("ID_PRIOR", "identify_prior_samples"),  # weight of the nominal model, in samples
+        ("TG_PREVIEW", "trajectory_preview_periods"),  # the trajectory chases the reference this far ahead
+        ("TG_PREVIEW_ACCEL", "trajectory_preview_accel_mm_s2"),  # ... floor of its braking onto it (0 = TG_ACCEL)
+        ("TG_ZOH", "trajectory_zoh"),  # 1.0 = the trajectory moves as the plant under a held torque (trapezoid)
+        ("TG_PLAN", "trajectory_brake_plan"),  # 1.0 = braking onto a stopped look-ahead decided once per move
+    )
 )
 DD_ON, DD_STEP, DD_RATIO, DD_REST_MM, DD_REST_PERIODS, DD_KP, DD_P, DD_TAU, DD_DEADBAND = PARAMS.block(
     "delay_fallback",  # detect a one-period computation delay and fall back to a delay-safe loop (0 = off)

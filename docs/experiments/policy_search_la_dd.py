@@ -27,7 +27,9 @@ baseline's, so time below the bar earns nothing.
 200 seeds higher and the lowest sum of both costs is kept; ``--zoh``: the sampled-exact
 trajectory (``trajectory_zoh``) in the structure; ``--deadband``: the delay-safe loop's FFFO
 deadband (``delay_safe_fffo_deadband_mm``, 1-15 µm log scale, started at 6 µm) as one more
-parameter.
+parameter; ``--brake-plan`` (with ``--preview-brake``): the braking onto the look-ahead decided
+once per move (``trajectory_brake_plan``: the full rate on moves the trajectory cannot finish
+before the reference, the searched gentle one on the others).
 Writes the best parameters and the controller they make to ``--out``/best.json; ``--evaluate
 SEED`` measures that controller on SEED's full suites. Wall time on two cores: 9.7–10.9 min
 for 25 generations of ``pair``, 10.1 min for 22 of ``wide`` and 8.7 min for 21 of ``wide`` with
@@ -76,14 +78,17 @@ START = {
 }  # fmt: skip
 
 
-def controller(d: dict[str, float], zoh: bool = False) -> PPIAG2DOFIDDD:
+def controller(d: dict[str, float], zoh: bool = False, brake_plan: bool = False) -> PPIAG2DOFIDDD:
     """The structure at one point of the search space (without ``identify_prior_samples``
     in it: no online identification; with ``preview_share``: the braking floor onto the
-    look-ahead as that share; ``zoh``: the sampled-exact trajectory, ``trajectory_zoh``)."""
+    look-ahead as that share; ``zoh``: the sampled-exact trajectory, ``trajectory_zoh``;
+    ``brake_plan``: that braking decided once per move, ``trajectory_brake_plan``)."""
     rest = {k: v for k, v in d.items() if k not in ("share", "look_ahead", "preview_share")}
     rest.setdefault("delay_safe_fffo_deadband_mm", 0.0)  # without --deadband: the loop as searched before it
     if zoh:
         rest["trajectory_zoh"] = True
+    if brake_plan:
+        rest["trajectory_brake_plan"] = True
     if "preview_share" in d:
         rest["trajectory_preview_accel_mm_s2"] = two_dof_accel(share=d["preview_share"])
     return dataclasses.replace(
@@ -201,6 +206,7 @@ def search(
     deadband: bool = False,
     behind_per_ms: float = BEHIND_PER_MS,
     hinge: bool = False,
+    brake_plan: bool = False,
 ) -> dict[str, Any]:
     t0 = time.time()  # the recipe's wall time: baselines, start, search and validation
     training = training_draws(draws, seed)
@@ -208,7 +214,7 @@ def search(
     space = space + [PREVIEW_BRAKE] if preview_brake else space
     space = space + [DEADBAND] if deadband else space
     start = {name: START[name] for name, *_ in space}
-    make = functools.partial(controller, zoh=zoh)
+    make = functools.partial(controller, zoh=zoh, brake_plan=brake_plan)
     score, fffo = scorer(training, draws, behind_per_ms, hinge)
     for name in ("p-pi-fffo", "p-pi-ag-2dof-la", "p-pi-ag-2dof-id-dd"):
         summ = fffo if name == "p-pi-fffo" else summaries(name, training)
@@ -234,6 +240,7 @@ def search(
         "preview_brake": preview_brake,
         "zoh": zoh,
         "deadband": deadband,
+        "brake_plan": brake_plan,
         "behind_per_ms": behind_per_ms,
         "hinge": hinge,
         "draws": draws,
@@ -300,6 +307,11 @@ def main() -> None:
         help="search the delay-safe loop's FFFO deadband as well (delay_safe_fffo_deadband_mm, 1-15 µm, from 6 µm)",
     )
     ap.add_argument(
+        "--brake-plan",
+        action="store_true",
+        help="with --preview-brake: that braking decided once per move (trajectory_brake_plan)",
+    )
+    ap.add_argument(
         "--behind-weight",
         type=float,
         default=BEHIND_PER_MS,
@@ -322,9 +334,12 @@ def main() -> None:
     )
     ap.add_argument("--evaluate", type=int, metavar="SEED", help="measure --out's best.json on this seed's full suites")
     args = ap.parse_args()
+    if args.brake_plan and not args.preview_brake:
+        ap.error("--brake-plan chooses between the full rate and the searched gentle one: it needs --preview-brake")
     if args.evaluate is None:
         search(args.seed, args.generations, args.population, args.out, not args.no_identify, args.draws,
-               args.preview_brake, args.validate, args.zoh, args.deadband, args.behind_weight, args.hinge)  # fmt: skip
+               args.preview_brake, args.validate, args.zoh, args.deadband, args.behind_weight, args.hinge,
+               args.brake_plan)  # fmt: skip
         return
     best = json.loads((args.out / "best.json").read_text())
     summ = summaries(make_controller(best["controller"]), {s: [(args.evaluate, "full")] for s in SUITES})
