@@ -390,6 +390,64 @@ def test_the_look_ahead_braking_limit_needs_the_look_ahead():
                             "trajectory_preview_accel_mm_s2": 1e4})  # fmt: skip
 
 
+def test_arrival_time_and_the_braking_plan_in_closed_form():
+    """arrival_time: from rest over d at ±a, 2·sqrt(d/a); at a speed cap, the cruise added;
+    unable to stop within d, never.  brake_plan: the full rate when even that arrives after the
+    reference, or when the trajectory moves away; the gentle one when it would arrive early."""
+    from presliding_env.control import arrival_time, brake_plan
+
+    a, v_max = 35_000.0, 1480.0
+    assert arrival_time(1.0, 0.0, a, a, v_max) == pytest.approx(2.0 * np.sqrt(1.0 / a))
+    d, v = 200.0, 500.0  # capped: speed up, cruise, brake
+    assert arrival_time(d, 0.0, a, a, v) == pytest.approx(2.0 * v / a + (d - v * v / a) / v)
+    assert arrival_time(1.0, 0.0, a, a / 2, v_max) > arrival_time(1.0, 0.0, a, a, v_max)  # gentler is later
+    assert arrival_time(0.1, 500.0, a, a, v_max) == np.inf  # 500²/(2a) = 3.6 mm > 0.1 mm
+    fast = arrival_time(3.0, 0.0, a, a, v_max)  # 18.5 ms
+    assert brake_plan(3.0, 0.0, fast + 1e-3, a, 10_000.0, v_max) == 10_000.0  # it would arrive early
+    assert brake_plan(3.0, 0.0, fast - 1e-3, a, 10_000.0, v_max) == a  # late even at the full rate
+    assert brake_plan(-3.0, 100.0, 1.0, a, 10_000.0, v_max) == a  # moving away from it
+    assert brake_plan(0.0, 0.0, 1.0, a, 10_000.0, v_max) == a
+
+
+def test_the_braking_plan_is_time_optimal_on_short_moves_and_gentle_where_the_look_ahead_arrives_early():
+    """trajectory_brake_plan on P-PI-AG-2DOF-LA with a gentle braking rate onto the look-ahead
+    (training draws, seed 1100): on every `settle` move up to 4 mm, which the trajectory cannot
+    finish before the reference, it brakes at the full rate, so the run is P-PI-AG-2DOF-LA's
+    bit for bit (the gentle rate alone changes the reverse approaches); on 200 mm moves it
+    brakes gently, as the gentle rate alone does; and on a `duty` cycle of slow long moves,
+    where P-PI-AG-2DOF-LA passes its targets while the reference still moves, it keeps the rules."""
+    import dataclasses
+
+    from presliding_env.benchmark import evaluate, make_suite, simulate_scenarios
+
+    la = pe.make_controller("p-pi-ag-2dof-la")
+    gentle = dataclasses.replace(la, trajectory_preview_accel_mm_s2=0.5 * la.trajectory_accel_mm_s2)
+    plan = dataclasses.replace(gentle, trajectory_brake_plan=True)
+
+    def distance(sc):
+        return abs(sc.reference.moves[sc.reference.measured[0]].distance_mm)
+
+    suite = [sc for sc in make_suite("settle", 1100, "reduced") if 3.0 < distance(sc) < 5.0 or distance(sc) > 100.0]
+    runs = {name: simulate_scenarios(suite, c, 1100) for name, c in (("la", la), ("gentle", gentle), ("plan", plan))}
+    assert len(suite) == 12
+    for i, sc in enumerate(suite):
+        same = {k: np.array_equal(runs["plan"][i].data, runs[k][i].data) for k in ("la", "gentle")}
+        if distance(sc) < 5.0:
+            assert same["la"], sc.name
+            assert not same["gentle"] or sc.approach != "reverse", sc.name
+        else:
+            assert not same["la"], sc.name
+    assert sum(np.array_equal(runs["plan"][i].data, runs["gentle"][i].data) for i in range(len(suite))) >= 4
+    cycle = [sc for sc in make_suite("duty", 1100, "reduced") if sc.name == "duty/cycle6"]
+    assert sum(not r["obeys_rules"] for r in evaluate(la, cycle)) == 2
+    assert all(r["obeys_rules"] for r in evaluate(plan, cycle))
+
+
+def test_the_braking_plan_needs_the_gentle_rate():
+    with pytest.raises(ValueError, match="trajectory_brake_plan.*trajectory_preview_accel_mm_s2"):
+        pe.make_controller({"controller": "p-pi-ag-2dof-la", "trajectory_brake_plan": True})
+
+
 def _exact_rigid_axis():
     inertia = 3.1e-5
     axis = pe.AxisParams(kind="rigid", motor_inertia=inertia / 2, table_inertia=inertia / 2, table_viscous=0.0,
