@@ -74,20 +74,23 @@ def test_paper_suite_fffo_3x_sooner():
     assert paper[1]["median_settling_time_s"] * 3 <= paper[0]["median_settling_time_s"]
 
 
-def test_cli_help_bad_argument_and_run(tmp_path):
-    run = [sys.executable, "-m", "baselines"]
-    h = subprocess.run(run + ["benchmark", "--help"], capture_output=True, text=True)
-    assert h.returncode == 0 and "--suite" in h.stdout
-    bad = subprocess.run(run + ["benchmark", "--controllers", "pid"], capture_output=True, text=True)
-    grouped = subprocess.run(
-        run + ["benchmark", "--size", "reduced", "--by", "approach", "--max-distance", "1"],
-        capture_output=True,
-        text=True,
-    )
-    assert grouped.returncode == 0 and "pi-pi / reverse" in grouped.stdout, grouped.stderr
-    assert bad.returncode == 2 and "unknown" in bad.stderr and "Traceback" not in bad.stderr
+def test_cli_help_bad_argument_and_run(tmp_path, capsys):
+    from baselines.__main__ import main
+
+    with pytest.raises(SystemExit) as exit_:  # in this process: a start-up each is a second
+        main(["benchmark", "--help"])
+    assert exit_.value.code == 0 and "--suite" in capsys.readouterr().out
+    with pytest.raises(SystemExit) as exit_:
+        main(["benchmark", "--controllers", "pid"])
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and "unknown" in err and "Traceback" not in err
+    grouped = ["benchmark", "--size", "reduced", "--controllers", "pi-pi", "--by", "approach", "--max-distance", "1"]
+    assert main(grouped) == 0
+    assert "pi-pi / reverse" in capsys.readouterr().out
+    run = [sys.executable, "-m", "baselines"]  # and once as the command a user types
+    files = ["--json", str(tmp_path / "r.json"), "--plot", str(tmp_path / "p.png")]
     ok = subprocess.run(
-        run + ["benchmark", "--size", "reduced", "--json", str(tmp_path / "r.json"), "--plot", str(tmp_path / "p.png")],
+        run + ["benchmark", "--size", "reduced", "--controllers", "p-pi,p-pi-fffo", *files],
         capture_output=True,
         text=True,
     )
@@ -197,7 +200,8 @@ def test_the_summary_flags_a_controller_that_anticipates_the_reference():
     the FFFO does not.  The summary counts the moves and the CLI table says so."""
     from baselines.report import format_table
 
-    suite = make_suite("settle", 0, "reduced")
+    suite = [sc for sc in make_suite("settle", 0, "reduced") if abs(sc.reference.moves[-1].distance_mm) < 1.0]
+    assert len(suite) == 18  # the moves under 1 mm, where the anticipation shows (half the run time)
     fffo = summarize(evaluate("p-pi-fffo", suite))[0]
     ilc = summarize(evaluate("p-pi-fffo-ilc", suite, ilc_iterations=10))[0]
     assert fffo["rule_breaks"] == 0 and fffo["max_motion_before_start_mm"] < 0.002

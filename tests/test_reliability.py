@@ -160,7 +160,7 @@ def test_bearing_mode_must_be_resolved():
 # -- imports without a writable cache ---------------------------------------------------------
 def test_the_package_imports_and_runs_without_a_writable_cache_folder(tmp_path):
     """The package folder read-only (every __pycache__ a file), HOME missing and
-    NUMBA_CACHE_DIR unwritable: one warning, then kernels cached in the temp folder."""
+    NUMBA_CACHE_DIR unwritable: one warning, then a kernel compiled and cached in the temp folder."""
     import shutil
 
     pkg = tmp_path / "presliding_env"
@@ -175,7 +175,9 @@ def test_the_package_imports_and_runs_without_a_writable_cache_folder(tmp_path):
         "TMPDIR": str(tmp_path / "tmp"),
     }
     (tmp_path / "tmp").mkdir()
-    code = "import presliding_env as pe; print(pe.simulate(pe.settling_move(0.1, hold_s=0.02), 'p-pi').t.size)"
+    # one small kernel: compiling the closed loop from nothing would take 17 s, and the cache
+    # folder chosen is the same for every kernel
+    code = "import presliding_env as pe; from presliding_env import detmath; print(detmath.tanh(0.5))"
     out = subprocess.run(
         [sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600
     )

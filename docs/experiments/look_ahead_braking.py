@@ -13,6 +13,9 @@ run). Part 2: P-PI-AG-2DOF-LA at trajectory shares 0.6-0.8 with floors of its br
 the look-ahead (``trajectory_preview_accel_mm_s2`` as a share; "-" = off) on the full `settle` suite of seed
 1100, the reduced `duty` of 1010-1013, the reduced `robust` of 1010-1011 and `paper` of 1100:
 settled, median / p90 [ms], rule breaks, median / p90 overshoot [µm]. About two minutes.
+``--brake-plan``: part 2 only, each floor with the braking decided once per move as well
+(``trajectory_brake_plan``: the full share on moves the trajectory cannot finish before the
+reference, the floor on the others), beside the rows without it.
 """
 
 from __future__ import annotations
@@ -91,14 +94,17 @@ def part1() -> None:
             print(f"  period {k:2d}: trajectory {w:6.1f} mm/s, motor ahead by {lead:5.1f} µm")
 
 
-def part2() -> None:
+def part2(brake_plan: bool = False) -> None:
     la = make_controller("p-pi-ag-2dof-la")
     print("| share | braking floor (share) | " + " | ".join(f"`{s}`" for s, *_ in DRAWS) + " |")
     print("|---|---|" + "---|" * len(DRAWS))
-    for share, brake in SETTINGS:
+    rows = [(sh, b, False) for sh, b in SETTINGS]
+    if brake_plan:
+        rows = [r for sh, b, _ in rows for r in ((sh, b, False), (sh, b, True))[: 2 if b else 1]]
+    for share, brake, plan in rows:
         ctrl = dataclasses.replace(
             la, trajectory_accel_mm_s2=two_dof_accel(share=share),
-            trajectory_preview_accel_mm_s2=two_dof_accel(share=brake) if brake else 0.0,
+            trajectory_preview_accel_mm_s2=two_dof_accel(share=brake) if brake else 0.0, trajectory_brake_plan=plan,
         )  # fmt: skip
         cells = []
         for suite, seeds, size in DRAWS:
@@ -108,13 +114,16 @@ def part2() -> None:
                 f"{_ms(s['p90_settling_time_s'])}, {s['rule_breaks']}, "
                 f"{s['median_overshoot_mm'] * 1e3:.1f} / {s['p90_overshoot_mm'] * 1e3:.1f}"
             )
-        print(f"| {share} | {brake or '-'} | " + " | ".join(cells) + " |", flush=True)
+        print(f"| {share} | {brake or '-'}{' + plan' if plan else ''} | " + " | ".join(cells) + " |", flush=True)
 
 
 def main() -> None:
-    argparse.ArgumentParser(description=__doc__.split("\n\n")[0]).parse_args()
-    part1()
-    part2()
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--brake-plan", action="store_true", help="part 2 only, with the braking decided once per move")
+    args = ap.parse_args()
+    if not args.brake_plan:
+        part1()
+    part2(args.brake_plan)
 
 
 if __name__ == "__main__":
