@@ -24,7 +24,7 @@ def warm_loop() -> None:
 
 
 def warm_envs() -> None:
-    """The environments' kernels (single and vector), the limit's replay and the ILC update."""
+    """The environments' kernels (single and vector) and the ILC update."""
     import gymnasium as gym
     import numpy as np
 

@@ -98,9 +98,7 @@ def part2(brake_plan: bool = False) -> None:
     la = make_controller("p-pi-ag-2dof-la")
     print("| share | braking floor (share) | " + " | ".join(f"`{s}`" for s, *_ in DRAWS) + " |")
     print("|---|---|" + "---|" * len(DRAWS))
-    rows = [(sh, b, False) for sh, b in SETTINGS]
-    if brake_plan:
-        rows = [r for sh, b, _ in rows for r in ((sh, b, False), (sh, b, True))[: 2 if b else 1]]
+    rows = [(sh, b, plan) for sh, b in SETTINGS for plan in ((False, True) if brake_plan and b else (False,))]
     for share, brake, plan in rows:
         ctrl = dataclasses.replace(
             la, trajectory_accel_mm_s2=two_dof_accel(share=share),
