@@ -2,12 +2,18 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
+# torch on one thread in every worker and the processes the tests start, as the agents CLI
+# runs it (--threads 1): each xdist worker already has a core, and the tests' in-process
+# trainings spent a third of their time in a second torch thread (a tiny SAC run, 22 -> 16 s).
+# Read by torch when it is first imported; numba keeps its own thread count.
+os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 
 def pytest_sessionstart(session):

@@ -1,5 +1,6 @@
 """The envs and configs from clients nobody here wrote: RL Baselines3 Zoo and torchrl."""
 
+import json
 import os
 import subprocess
 import sys
@@ -10,7 +11,8 @@ import pytest
 import presliding_env  # noqa: F401  (registers the ids)
 
 ROOT = Path(__file__).resolve().parents[1]
-CONFIGS = sorted((ROOT / "agents" / "configs").glob("*.yml"))
+CONFIG_DIR = ROOT / "agents" / "configs"
+CONFIGS = sorted(CONFIG_DIR.glob("*.yml"))
 
 
 RECIPE_IDS = {  # project entry -> the id whose registered defaults are its env_kwargs
@@ -50,40 +52,69 @@ def test_every_recipe_has_an_id_whose_defaults_are_its_env_kwargs(config):
     assert twins >= 2
 
 
+# The RL Zoo runs below share one process, one `rl_zoo3.train` call after the other: six processes
+# each paid about 3 s of start-up (torch, SB3, Zoo, the env kernels) for 1-4 s of work.
+ZOO_RUNS = {  # name -> rl_zoo3.train arguments after --algo
+    **{c.stem: [c.stem, "--env", "PreslidingAxisMild-v0", "--conf-file", str(c), "-n", "300", "--eval-freq", "100",
+                "--hyperparams", "n_envs:2"] for c in CONFIGS},
+    "ppo-duty": ["ppo", "--env", "PreslidingAxisDutyAGSymlog-v0", "--conf-file", str(CONFIG_DIR / "ppo.yml"),
+                 "-n", "1024", "--eval-freq", "512", "--hyperparams", "n_envs:2", "n_steps:256", "batch_size:128"],
+}  # fmt: skip
+ZOO_DRIVER = """
+import json, sys, traceback
+import rl_zoo3.train as zoo
+runs, logs = json.loads(sys.argv[1]), sys.argv[2]
+for name, args in runs.items():
+    print("=== begin", name, flush=True)
+    sys.argv = ["train", "--algo", *args, "--gym-packages", "presliding_env", "--eval-episodes", "1",
+                "-f", f"{logs}/{name}", "--seed", "0"]
+    try:
+        zoo.train()
+        print("=== end", name, "ok", flush=True)
+    except BaseException:
+        traceback.print_exc(file=sys.stdout)
+        print("=== end", name, "failed", flush=True)
+"""
+
+
+@pytest.fixture(scope="module")
+def zoo_runs(tmp_path_factory):
+    """Every run of ``ZOO_RUNS`` in one subprocess: name -> (its output, its log folder)."""
+    pytest.importorskip("rl_zoo3")
+    pytest.importorskip("sb3_contrib")  # tqc
+    logs = tmp_path_factory.mktemp("zoo")
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    cmd = [sys.executable, "-c", ZOO_DRIVER, json.dumps(ZOO_RUNS), str(logs)]
+    r = subprocess.run(cmd, cwd=logs, capture_output=True, text=True, env=env, timeout=900)
+    out = {}
+    for name in ZOO_RUNS:
+        begin, end = f"=== begin {name}\n", f"=== end {name} "
+        assert begin in r.stdout, f"the Zoo process stopped before {name}: {r.stderr[-2000:]}"
+        section = r.stdout.split(begin, 1)[1].split(end, 1)
+        assert len(section) == 2 and section[1].startswith("ok"), f"{name}: {section[0][-2000:]}"
+        out[name] = (section[0], logs / name)
+    return out
+
+
+@pytest.mark.xdist_group("zoo")
 @pytest.mark.parametrize("config", CONFIGS, ids=lambda p: p.stem)
-def test_rl_zoo_trains_and_evaluates_every_shipped_config(config, tmp_path):
+def test_rl_zoo_trains_and_evaluates_every_shipped_config(config, zoo_runs):
     """``rl_zoo3.train`` with its evaluation on, on each config's recipe id: the evaluation env
     is the training env (the same id, no env_kwargs), and it evaluates."""
-    pytest.importorskip("rl_zoo3")
-    if config.stem == "tqc":
-        pytest.importorskip("sb3_contrib")
+    said, logs = zoo_runs[config.stem]
     env_id = "PreslidingAxisMild-v0"
-    cmd = [sys.executable, "-m", "rl_zoo3.train", "--algo", config.stem, "--env", env_id,
-           "--gym-packages", "presliding_env", "--conf-file", str(config), "-n", "300", "--eval-freq", "100",
-           "--eval-episodes", "1", "-f", str(tmp_path / "logs"), "--seed", "0",
-           "--hyperparams", "n_envs:2"]  # fmt: skip
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    r = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, env=env, timeout=600)
-    assert r.returncode == 0, r.stderr[-2000:]
-    assert "Normalization activated: {'norm_obs': True, 'norm_reward': False" in r.stdout  # our meaning
-    assert "Eval num_timesteps=" in r.stdout and "eval_env_kwargs" not in r.stdout
-    assert list((tmp_path / "logs" / config.stem).glob(f"{env_id}_*/{env_id}.zip"))
+    assert "Normalization activated: {'norm_obs': True, 'norm_reward': False" in said  # our meaning
+    assert "Eval num_timesteps=" in said and "eval_env_kwargs" not in said
+    assert list((logs / config.stem).glob(f"{env_id}_*/{env_id}.zip"))
 
 
-def test_rl_zoo_evaluates_the_ppo_duty_recipe_on_its_own_env(tmp_path):
+@pytest.mark.xdist_group("zoo")
+def test_rl_zoo_evaluates_the_ppo_duty_recipe_on_its_own_env(zoo_runs):
     """The PPO duty recipe (symlog observation, 9 entries) on its recipe id evaluates under Zoo
     as it is; on the project's key without ``--eval-env-kwargs`` Zoo's evaluation env was the
     7-entry registered default and the run stopped at its first evaluation."""
-    pytest.importorskip("rl_zoo3")
-    config = ROOT / "agents" / "configs" / "ppo.yml"
-    cmd = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "PreslidingAxisDutyAGSymlog-v0",
-           "--gym-packages", "presliding_env", "--conf-file", str(config), "-n", "1024", "--eval-freq", "512",
-           "--eval-episodes", "1", "-f", str(tmp_path / "logs"), "--seed", "0",
-           "--hyperparams", "n_envs:2", "n_steps:256", "batch_size:128"]  # fmt: skip
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    r = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, env=env, timeout=600)
-    assert r.returncode == 0, r.stderr[-2000:]
-    assert "Eval num_timesteps=1024" in r.stdout
+    said, _ = zoo_runs["ppo-duty"]
+    assert "Eval num_timesteps=1024" in said
 
 
 @pytest.mark.parametrize("config", CONFIGS, ids=lambda p: p.stem)

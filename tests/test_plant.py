@@ -32,12 +32,13 @@ def test_default_substeps_match_solve_ivp_rigid(friction):
     assert np.max(np.abs(tr.x_motor_mm - x_ref)) < 0.5e-3
 
 
-def reversal_profile_1s():
-    """1 s with five reversals (0.5, 0.2, 0.02, 0.32 and 0.01 mm moves at 500 mm/s)."""
-    b = ProfileBuilder(100.0).hold(0.005).move_to(100.5).hold(0.15).move_to(100.3).hold(0.15)
-    b = b.move_to(100.32).hold(0.15).move_to(100.0).hold(0.15).move_to(100.01).hold(0.45)
-    ref = b.build()
-    return pe.Reference(ref.x_ref_mm[:2000], ref.dt)
+def reversal_profile_five():
+    """0.53 s with five reversals (0.5, 0.2, 0.02, 0.32 and 0.01 mm moves at 500 mm/s), 80 ms
+    after each.  Its largest errors are 1.4-2.0 nm; a 1 s version with 150 ms holds had 1.6-12
+    nm at 1.6x the CPU time."""
+    b = ProfileBuilder(100.0).hold(0.005).move_to(100.5).hold(0.08).move_to(100.3).hold(0.08)
+    b = b.move_to(100.32).hold(0.08).move_to(100.0).hold(0.08).move_to(100.01).hold(0.2)
+    return b.build()
 
 
 @pytest.mark.parametrize("friction", list(pe.FRICTION_MODELS))
@@ -47,7 +48,7 @@ def test_two_mass_default_matches_solve_ivp(friction):
     pytest.importorskip("scipy")
     from presliding_env.reference_solver import reference_simulate
 
-    ref = reversal_profile_1s()
+    ref = reversal_profile_five()
     sensors = pe.SensorParams(quantize=False)  # a count flip would dominate a 0.5 µm check
     tr = pe.simulate(ref, "p-pi", friction=friction, sensors=sensors)
     s, p = prepare(ref, "p-pi", pe.AxisParams(), friction, sensors)
