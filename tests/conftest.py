@@ -14,23 +14,29 @@ HERE = Path(__file__).resolve().parent
 # trainings spent a third of their time in a second torch thread (a tiny SAC run, 22 -> 16 s).
 # Read by torch when it is first imported; numba keeps its own thread count.
 os.environ.setdefault("OMP_NUM_THREADS", "1")
+GROUPS = ("loop", "envs", "agents")  # tests/warm_kernels.py
 
 
 def pytest_sessionstart(session):
     """Before the workers start (xdist's own set-up runs after this hook): compile the numba
-    kernels once, their two groups side by side (tests/warm_kernels.py).  Skipped in the
-    workers, which then find the cache warm, and when only collecting."""
+    kernels once, their three groups side by side (tests/warm_kernels.py), each unless its
+    marker says it is compiled for today's source.  Skipped in the workers, which then find the
+    cache warm, and when only collecting."""
     config = session.config
     if hasattr(config, "workerinput") or config.getoption("collectonly", False):
         return
     t0 = time.perf_counter()
+    sys.path.insert(0, str(HERE))  # pytest puts it there only after this hook
+    from warm_kernels import marker
+
+    todo = [g for g in GROUPS if not marker(g).exists()]  # compiled for today's source: nothing to do
     procs = [subprocess.Popen([sys.executable, str(HERE / "warm_kernels.py"), g], cwd=HERE.parent,
                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-             for g in ("loop", "envs")]  # fmt: skip
+             for g in todo]  # fmt: skip
     failed = [out for p in procs if (out := p.communicate()[0]) and p.returncode]
     reporter = config.pluginmanager.get_plugin("terminalreporter")
     if reporter is not None:
-        note = f"numba kernels warmed in {time.perf_counter() - t0:.1f} s"
+        note = f"numba kernels warmed in {time.perf_counter() - t0:.1f} s" if todo else "numba kernels warm"
         if failed:
             note += f"; a group failed (its tests will say why):\n{failed[0][-2000:]}"
         reporter.write_line(note)
