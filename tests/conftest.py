@@ -14,12 +14,12 @@ HERE = Path(__file__).resolve().parent
 # trainings spent a third of their time in a second torch thread (a tiny SAC run, 22 -> 16 s).
 # Read by torch when it is first imported; numba keeps its own thread count.
 os.environ.setdefault("OMP_NUM_THREADS", "1")
-GROUPS = ("loop", "envs", "agents")  # tests/warm_kernels.py
+GROUPS = ("loop", "envs")  # tests/warm_kernels.py
 
 
 def pytest_sessionstart(session):
     """Before the workers start (xdist's own set-up runs after this hook): compile the numba
-    kernels once, their three groups side by side (tests/warm_kernels.py), each unless its
+    kernels once, their two groups side by side (tests/warm_kernels.py), each unless its
     marker says it is compiled for today's source.  Skipped in the workers, which then find the
     cache warm, and when only collecting."""
     config = session.config

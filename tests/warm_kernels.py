@@ -5,7 +5,7 @@ A fresh clone, or any edit of the package (the cache key is a hash of its whole 
 leaves the cache cold; every xdist worker, and every subprocess a test starts before the
 first compile is written, would otherwise compile the same kernels again, about 20 s each.
 
-    python tests/warm_kernels.py loop|envs|agents
+    python tests/warm_kernels.py loop|envs
 """
 
 from __future__ import annotations
@@ -43,40 +43,7 @@ def warm_envs() -> None:
     ILC().update(np.zeros(ref.n_steps), np.zeros(ref.n_steps), ref)
 
 
-def warm_agents() -> None:
-    """The limit's planner, the threaded vector step, float64 policy inference (a shipped agent
-    evaluated and exported for a drive) and the presliding gradient of the PI-PI analysis."""
-    import tempfile
-
-    import numpy as np
-
-    from presliding_env.analysis import reduced_pipi
-    from presliding_env.benchmark import make_suite
-    from presliding_env.envs.vector_env import PreslidingAxisVectorEnv
-    from presliding_env.oracle import limit_torques
-
-    limit_torques(make_suite("settle", 0, "reduced")[:1], 0, refine=False)
-    vec = PreslidingAxisVectorEnv(num_envs=2, parallel=True)
-    vec.reset(seed=0)
-    vec.step(vec.action_space.sample())
-    reduced_pipi(0.01, t_end=0.01, n_points=3)
-    try:
-        from agents.export import export
-        from agents.model_io import load_agent
-    except ImportError:  # without the agents extra none of its tests run
-        return
-    from presliding_env.benchmark import evaluate
-    from presliding_env.drive_policy import DrivePolicy
-
-    zoo = Path(__file__).resolve().parents[1] / "agents" / "zoo" / "ppo-duty-ag"
-    evaluate(load_agent(zoo), make_suite("settle", 0, "reduced")[:1])
-    with tempfile.TemporaryDirectory() as tmp:
-        drive = DrivePolicy.load(export(zoo, Path(tmp) / "policy.npz"))
-        drive.reset(0.0)
-        drive.step(np.zeros(drive.window), 0.0)
-
-
-GROUPS = {"loop": warm_loop, "envs": warm_envs, "agents": warm_agents}
+GROUPS = {"loop": warm_loop, "envs": warm_envs}
 
 
 def marker(group: str) -> Path:
