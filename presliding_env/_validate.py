@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import sys
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -28,6 +29,9 @@ def check_range(
     allowed = f"{lo_br}{low:g}, {high:g}{hi_br}" + (f" {unit}" if unit else "")
     if not math.isfinite(v):
         raise ValueError(f"{owner}.{name} must be finite, got {v!r}; allowed range {allowed}")
+    if v != 0.0 and abs(v) < sys.float_info.min:  # its reciprocal overflows: a LuGre sigma0 of 5e-324 made NaN
+        tiny = f"{sys.float_info.min:.3g}"
+        raise ValueError(f"{owner}.{name}={v!r} is subnormal (0 < |value| < {tiny}); allowed range {allowed}")
     too_low = v <= low if low_open else v < low
     too_high = v >= high if high_open else v > high
     if too_low or too_high:

@@ -108,11 +108,12 @@ def test_unknown_env_kwarg_is_an_error():
 
 @pytest.mark.parametrize(
     "fields",
-    [{"motor_inertia": 2.225073858507e-311}, {"kind": "rigid", "motor_inertia": 1e-320, "table_inertia": 1e-320}],
+    [{"motor_inertia": 3e-308}, {"kind": "rigid", "motor_inertia": 3e-308, "table_inertia": 3e-308}],
 )
 def test_a_vanishing_inertia_is_refused_with_the_mode_it_cannot_resolve(fields):
     """An inertia so small that the nut's or the bearings' mode is infinitely fast (found by
-    hypothesis): a ValueError naming the mode and the fix, not an OverflowError."""
+    hypothesis; these are the smallest normal floats, a subnormal one is refused as such): a
+    ValueError naming the mode and the fix, not an OverflowError."""
     import presliding_env as pe
 
     with pytest.raises(ValueError, match=r"mode ω = .* = inf rad/s .* use a softer"):

@@ -52,6 +52,17 @@ def test_every_declared_range_is_enforced(cls):
                 cls(**{f.name: "bogus"})
 
 
+@pytest.mark.parametrize("cls", DOCUMENTED, ids=lambda c: c.__name__)
+def test_a_subnormal_value_is_refused_by_every_float_field(cls):
+    """0 < |value| < 2.2e-308 is an error wherever 0 is allowed or the range is open at 0: its
+    reciprocal overflows (a subnormal LuGre sigma0 or Coulomb v_eps made NaN trajectories)."""
+    for f, spec in fields.declared_fields(cls):
+        if spec.kind != "float" or spec.low_field or not (spec.low <= 0.0 <= spec.high):
+            continue
+        with pytest.raises(ValueError, match=rf"{cls.__name__}\.{f.name}=5e-324 is subnormal"):
+            cls(**{f.name: 5e-324})
+
+
 def test_a_bound_from_another_field_is_enforced():
     with pytest.raises(
         ValueError, match=r"fs_nm=0.04 is out of range; allowed range \[0.05, 1.9\] Nm \(fs_nm >= fc_nm\)"

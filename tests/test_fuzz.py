@@ -17,7 +17,7 @@ FUZZ = settings(max_examples=40, deadline=None, suppress_health_check=[HealthChe
 floats = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True, width=64),
     st.floats(-1e3, 1e3),
-    st.sampled_from([0.0, -0.0, 1e-12, 1e12, -1.0]),
+    st.sampled_from([0.0, -0.0, 1e-12, 1e12, -1.0, 5e-324, 2.2e-311]),  # subnormals too
 )
 AXIS_FIELDS = (
     "motor_inertia",
@@ -217,9 +217,9 @@ def test_two_dof_controllers_simulate_finitely_and_the_trajectory_never_passes(n
     st.integers(0, 1),
     st.floats(-150.0, 150.0).filter(lambda d: abs(d) > 0.05),
     st.sampled_from(list(pe.FRICTION_MODELS)),
-    st.floats(0.0, 0.04),
+    st.floats(0.0, 0.04, allow_subnormal=False),  # a subnormal parameter is an error
     st.floats(0.8, 1.2),
-    st.floats(0.0, 3e-4),
+    st.floats(0.0, 3e-4, allow_subnormal=False),
 )
 def test_the_delay_test_is_never_wrong_and_the_fallback_stays_finite(delay, distance, model, gap, scale, noise):
     """P-PI-AG-2DOF-ID-DD on a move from rest with any friction model, nut gap 0-40 µm,
