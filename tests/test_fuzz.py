@@ -17,7 +17,7 @@ FUZZ = settings(max_examples=40, deadline=None, suppress_health_check=[HealthChe
 floats = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True, width=64),
     st.floats(-1e3, 1e3),
-    st.sampled_from([0.0, -0.0, 1e-12, 1e12, -1.0, 5e-324, 2.2e-311]),  # subnormals too
+    st.sampled_from([0.0, -0.0, 1e-12, 1e12, -1.0, 5e-324, 2.2e-311, 2.2250738585072014e-308]),  # subnormals too
 )
 AXIS_FIELDS = (
     "motor_inertia",

@@ -43,7 +43,8 @@ class CoulombParams(StribeckParams):
         0.0, "viscous coefficient (see below)", "Nm·s/mm", low=0.0, high=0.1,
         hint="more gains energy at 8 sub-steps; AxisParams.table_viscous takes up to 1",
     )  # fmt: skip
-    v_eps_mm_s: float = param(0.05, "sign regularization", "mm/s", low=0.0, high=100.0, low_open=True)
+    # from 1e-9: at 2.2e-308 the plant's finite-difference tangent overflowed (NaN; found by hypothesis)
+    v_eps_mm_s: float = param(0.05, "sign regularization", "mm/s", low=1e-9, high=100.0)
 
     def scaled(self, force_scale: float = 1.0, stiffness_scale: float = 1.0) -> CoulombParams:
         return self._force_scaled(force_scale)
