@@ -14,7 +14,8 @@ HERE = Path(__file__).resolve().parent
 # trainings spent a third of their time in a second torch thread (a tiny SAC run, 22 -> 16 s).
 # Read by torch when it is first imported; numba keeps its own thread count.
 os.environ.setdefault("OMP_NUM_THREADS", "1")
-GROUPS = ("loop", "envs")  # tests/warm_kernels.py
+sys.path.insert(0, str(HERE))  # pytest puts it there only after the session start
+from warm_kernels import GROUPS, marker  # noqa: E402
 
 
 def pytest_sessionstart(session):
@@ -26,9 +27,6 @@ def pytest_sessionstart(session):
     if hasattr(config, "workerinput") or config.getoption("collectonly", False):
         return
     t0 = time.perf_counter()
-    sys.path.insert(0, str(HERE))  # pytest puts it there only after this hook
-    from warm_kernels import marker
-
     todo = [g for g in GROUPS if not marker(g).exists()]  # compiled for today's source: nothing to do
     procs = [subprocess.Popen([sys.executable, str(HERE / "warm_kernels.py"), g], cwd=HERE.parent,
                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)

@@ -48,7 +48,9 @@ GROUPS = {"loop": warm_loop, "envs": warm_envs}
 
 def marker(group: str) -> Path:
     """The file that says ``group`` is compiled for today's package source: in the cache folder
-    next to the sources, so clearing the cache clears it too (an edit changes the stamp)."""
+    next to the sources, so clearing the cache clears it too (an edit changes the stamp).  It
+    does not know the CPU or the numba version; after a change of those the workers compile
+    for themselves, as without the warm-up."""
     from presliding_env._jit import PACKAGE_DIR, SOURCE_STAMP
 
     return PACKAGE_DIR / "__pycache__" / f"warmed-{group}-{SOURCE_STAMP[:16]}"
