@@ -28,6 +28,7 @@ TINY = [
     "policy_kwargs={net_arch: [16, 16]}",
     "eval_freq=200",
     "checkpoint_freq=100",
+    "train_freq=4",  # a gradient step every 4th env step: these tests are about the run, not the learning
 ]
 TINY_ENV = ["hold_s=0.05", "max_distance_mm=1.0"]
 

@@ -27,7 +27,8 @@ from agents.train import train  # noqa: E402
 ROOT = Path(__file__).resolve().parents[1]
 ZOO = ROOT / "agents" / "zoo" / "sac-ppi"
 TINY = ["learning_starts=32", "batch_size=16", "buffer_size=2000", "policy_kwargs={net_arch: [8, 8]}",
-        "eval_freq=100000", "checkpoint_freq=100"]  # fmt: skip
+        "eval_freq=100000", "checkpoint_freq=100", "train_freq=4"]  # fmt: skip
+# train_freq=4: a gradient step every 4th env step (a tiny SAC run took 23 s alone, 8.5 s with it)
 TINY_ENV = ["hold_s=0.05", "max_distance_mm=1.0"]
 ENV = {**os.environ, "PYTHONPATH": str(ROOT)}
 

@@ -202,7 +202,7 @@ from agents.run_lock import RunFolderBusy, RunLock  # noqa: E402
 from agents.safe_io import MAX_ZIP_DATA_BYTES, UnsafeFileError, read_jsonl, serialized_keys  # noqa: E402
 
 TINY = ["learning_starts=32", "batch_size=16", "buffer_size=2000", "policy_kwargs={net_arch: [8, 8]}",
-        "eval_freq=100000", "checkpoint_freq=100"]  # fmt: skip
+        "eval_freq=100000", "checkpoint_freq=100", "train_freq=4"]  # fmt: skip
 TINY_ENV = ["hold_s=0.05", "max_distance_mm=1.0"]
 
 
