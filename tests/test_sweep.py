@@ -33,22 +33,6 @@ def _evaluations(run: Path) -> list[int]:
     return [json.loads(x)["timesteps"] for x in (run / "evaluations.jsonl").read_text().splitlines() if x]
 
 
-@pytest.mark.slow  # 30 s alone, 50 s and 60 CPU-s beside the other tests (Ray and its trial processes)
-def test_a_sweep_on_a_local_ray_cluster(tmp_path):
-    """`agents sweep` (two tiny SAC runs): each trial is an agents run folder, evaluated at its
-    marks, and the per-seed table with the IQM and its interval is printed (the table itself
-    without Ray: tests/test_seeds.py)."""
-    out = tmp_path / "sweep"
-    r = subprocess.run(_sweep(out, 100, 50), cwd=ROOT, env=ENV, capture_output=True, text=True, timeout=900)
-    assert r.returncode == 0, r.stderr[-3000:]
-    for seed in (0, 1):
-        run = out / f"sac-seed{seed}"
-        assert (run / "model.zip").exists() and _evaluations(run) == [50, 100]
-        assert json.loads((run / "config.json").read_text())["seed"] == seed
-    assert (out / "learning_curves.png").stat().st_size > 10_000
-    assert r.stdout.count("| sac-seed") == 2 and "| IQM of 2 [95 % CI] | settle |" in r.stdout
-
-
 @pytest.mark.slow  # about 45 s alone: Ray, two sweep and two tune trials
 def test_a_sweep_and_a_tune_on_one_local_ray_cluster(tmp_path):
     """`agents sweep` (two tiny SAC runs) and then `agents tune` (Optuna + ASHA, two trials) in
