@@ -1,4 +1,4 @@
-"""python -m agents {train,evaluate,compare,sweep,tune,curves,ship,convert,export}: learned residual compensators.
+"""python -m agents {train,evaluate,compare,sweep,tune,search,curves,ship,convert,export}: learned compensators.
 
 See ``--help`` of each subcommand.
 """
@@ -174,6 +174,27 @@ def cmd_tune(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_search(args: argparse.Namespace) -> int:
+    """CMA-ES policy search over the 2-DOF look-ahead / delay-test structure, one recipe seed after
+    the other, then the per-seed table on the benchmark with its IQM."""
+    from .policy_search import SHIPPED, search, write_run
+    from .seeds import seed_rows, seed_table
+
+    recipe = SHIPPED._replace(generations=args.generations, population=args.population)
+    runs = []
+    for seed in args.seeds:
+        out = args.out / f"search-seed{seed}"
+        if (out / "config.json").exists() and not args.force:
+            raise FileExistsError(f"{out} holds a finished search; pass --force to run it again")
+        result = search(seed, recipe)
+        runs.append(out)
+        print(f"recipe seed {seed}: {result['wall_s']:.0f} s; wrote {write_run(out, result)}", flush=True)
+    rows = seed_rows(runs, suites=args.table_suites, size=args.size)
+    print(f"benchmark seed 0, {args.size} suites; IQM across runs with a 95 % bootstrap interval:")
+    print(seed_table(rows))
+    return 0
+
+
 def _add_ray_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--address", help="join a running Ray cluster ('auto' or HOST:PORT); default: an embedded local Ray"
@@ -317,6 +338,36 @@ def build_parser() -> argparse.ArgumentParser:
     u.add_argument("--out", type=out_folder, default=Path("runs/tune"), help="folder of the trials (default runs/tune)")
     _add_ray_args(u)
     u.set_defaults(func=cmd_tune)
+
+    from .policy_search import SHIPPED
+
+    r = sub.add_parser(
+        "search",
+        help="policy search: CMA-ES over the parameters of the 2-DOF look-ahead / delay-test structure",
+        description="Runs the recipe of the shipped search-la-dd for each --seeds (its CMA-ES seed and training "
+        "draws; never the benchmark's seed 0): CMA-ES over the 15 parameters of P-PI-AG-2DOF-ID-DD with a "
+        "trajectory look-ahead, scored on training draws by the parts of the half-gap bar, the 10 best points "
+        "re-scored on validation draws. Each seed writes OUT/search-seed<k>/config.json (about 9 min on two "
+        "cores), which agents evaluate, compare and ship take like a trained run. Then prints the per-seed "
+        "table on benchmark seed 0 with the IQM across seeds. Needs the limit extra (cmaes).",
+    )  # fmt: skip
+    r.add_argument("--seeds", type=parse_seeds, default=[0], help="recipe seeds, e.g. 0-4 (default 0)")
+    r.add_argument("--out", type=out_folder, default=Path("runs/search"), help="folder of runs (default runs/search)")
+    r.add_argument(
+        "--generations", type=positive_int, default=SHIPPED.generations,
+        help=f"CMA-ES generations (default {SHIPPED.generations}, the shipped recipe)",
+    )  # fmt: skip
+    r.add_argument(
+        "--population", type=positive_int, default=SHIPPED.population,
+        help=f"candidates per generation, at least 4 (default {SHIPPED.population})",
+    )  # fmt: skip
+    r.add_argument(
+        "--table-suites", type=parse_suites, default=["settle", "robust", "duty", "paper"],
+        help="suites of the per-seed table printed at the end (default: all four)",
+    )  # fmt: skip
+    r.add_argument("--size", choices=["full", "reduced"], default="full", help="size of those suites (default full)")
+    r.add_argument("--force", action="store_true", help="run a seed again whose folder holds a finished search")
+    r.set_defaults(func=cmd_search)
 
     z = sub.add_parser("ship", help="copy a run's model into agents/zoo/<name>/ with its benchmark evaluation")
     z.add_argument("--run", type=Path, required=True, help="run directory")

@@ -82,6 +82,11 @@ def export(model_dir: str | Path, out: str | Path, fmt: str = "npz") -> Path:
     if out.suffix != f".{fmt}":
         raise ExportError(f"--out {out}: the file name must end in .{fmt} for --format {fmt}")
     agent = load_agent(model_dir)
+    if getattr(agent, "controller", None) is not None:
+        raise ExportError(
+            f"{model_dir} is a searched controller, not a network: a drive runs it as the controller of its "
+            "config.json (presliding_env.control.make_controller), no export needed"
+        )
     arrays = export_arrays(agent)
     out.parent.mkdir(parents=True, exist_ok=True)
     if fmt == "npz":

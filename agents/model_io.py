@@ -39,6 +39,9 @@ POLICY_ENV_KEYS = (
 )
 
 
+CONTROLLER_KIND = "controller"  # config.json "kind" of a searched controller (agents.policy_search)
+
+
 class AgentLoadError(ValueError):
     """A model path that is missing, incomplete or incompatible (message says which)."""
 
@@ -137,6 +140,34 @@ class Agent(FrozenPolicy):
         super().__init__(model, normalizer, kwargs, name, numerics, torch_threads)
 
 
+class ControllerAgent:
+    """A controller found by policy search (``agents search``), loaded from its run or zoo folder:
+    what :func:`presliding_env.benchmark.evaluate` runs is :attr:`controller`, in the same numba
+    batch as the reference controllers (float64 kernels: the same bits on every CPU)."""
+
+    numerics = "float64-exact"
+    env_id = None  # it acts on the plant directly, not through an env's residual action
+    normalizer = None
+
+    def __init__(self, controller: Any, config: dict[str, Any], name: str, model_file: Path) -> None:
+        self.controller = controller
+        self.config = config
+        self.name = name
+        self.model_file = model_file  # the config.json it was loaded from
+
+
+def _load_controller_agent(cfg_file: Path, config: dict[str, Any], name: str | None, env_id: str | None):
+    from presliding_env.control import make_controller
+
+    if env_id is not None:
+        raise AgentLoadError(f"{cfg_file.parent} is a searched controller, not a model trained on {env_id}")
+    try:
+        controller = make_controller(config["controller"])
+    except (KeyError, TypeError, ValueError) as exc:
+        raise AgentLoadError(f"{cfg_file}: not a valid controller ({type(exc).__name__}: {exc})") from None
+    return ControllerAgent(controller, config, name or cfg_file.parent.name, cfg_file)
+
+
 def policy_env_kwargs(env_id: str, env_kwargs: dict[str, Any]) -> dict[str, Any]:
     """The env settings a policy's observation and action depend on (:data:`POLICY_ENV_KEYS`),
     from the id's registered defaults and the run's ``env_kwargs`` over them."""
@@ -195,8 +226,9 @@ def load_agent(
     prefer_best: bool = True,
     numerics: str = "exact",
     torch_threads: int | None = 1,
-) -> Agent:
-    """Load a run or zoo directory (or a model zip next to its config.json) as an :class:`Agent`.
+) -> Agent | ControllerAgent:
+    """Load a run or zoo directory (or a model zip next to its config.json) as an :class:`Agent`,
+    or a searched controller's folder (config.json of kind "controller") as a :class:`ControllerAgent`.
 
     ``env_id``, if given, must match the env the model was trained on.  ``numerics``: how
     actions are computed (:class:`FrozenPolicy`): ``"exact"`` (float64, the same on every
@@ -205,19 +237,23 @@ def load_agent(
     if numerics not in NUMERICS:
         raise AgentLoadError(f"numerics={numerics!r} is unknown; choose one of {', '.join(map(repr, NUMERICS))}")
     path = Path(path)
+    if path.is_dir() and (path / CONFIG_FILE).exists():
+        config = _read_config(path / CONFIG_FILE)
+        if config.get("kind") == CONTROLLER_KIND:
+            return _load_controller_agent(path / CONFIG_FILE, config, name, env_id)
     model_file = find_model_file(path, prefer_best)
     in_checkpoint = _is_checkpoint(model_file.parent)
     run_dir = model_file.parent.parent.parent if in_checkpoint else model_file.parent
     cfg_file = run_dir / CONFIG_FILE
     if not cfg_file.exists():
         raise AgentLoadError(f"{run_dir} has no {CONFIG_FILE}; it is not a presliding-env agent directory")
+    config = _read_config(cfg_file)
     try:
-        config = json.loads(cfg_file.read_text())
         algo = config["algo"]
         trained_on = config["env_id"]
         if not isinstance(algo, str) or not isinstance(trained_on, str):
             raise TypeError("algo and env_id must be strings")
-    except (json.JSONDecodeError, KeyError, TypeError, UnicodeDecodeError) as exc:
+    except (KeyError, TypeError) as exc:
         raise AgentLoadError(f"{cfg_file} is not a valid agent config ({type(exc).__name__}: {exc})") from None
     if algo not in ALGOS:
         raise AgentLoadError(f"{cfg_file}: algo {algo!r} is not one of {', '.join(ALGOS)}")
@@ -266,6 +302,16 @@ def load_agent(
     agent = Agent(model, normalizer, config, label, numerics, torch_threads)
     agent.model_file = model_file
     return agent
+
+
+def _read_config(cfg_file: Path) -> dict[str, Any]:
+    try:
+        config = json.loads(cfg_file.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise AgentLoadError(f"{cfg_file} is not a valid agent config ({type(exc).__name__}: {exc})") from None
+    if not isinstance(config, dict):
+        raise AgentLoadError(f"{cfg_file} is not a valid agent config (a JSON object is expected)")
+    return config
 
 
 def _check_spaces(model: Any, env: Any, model_file: Path) -> None:

@@ -2,7 +2,9 @@
 
 A zoo entry holds ``model.zip``, ``vecnormalize.npz`` (if used), ``config.json`` (the run's,
 with the chosen checkpoint), ``train_command.txt`` and ``evaluation.json`` — the benchmark
-records and summaries of the shipped model next to P-PI and P-PI-FFFO on every suite.
+records and summaries of the shipped model next to P-PI and P-PI-FFFO on every suite.  A
+searched controller (``agents search``) has no model files: its ``config.json`` holds the
+controller, and ``train_command.txt`` the search command.
 """
 
 from __future__ import annotations
@@ -16,7 +18,18 @@ from presliding_env.benchmark import SUITES, summarize
 
 from .compare import ZOO_DIR, benchmark_records
 from .config import load_config
-from .model_io import CONFIG_FILE, VECNORM_FILE, find_model_file, load_agent
+from .model_io import CONFIG_FILE, CONTROLLER_KIND, VECNORM_FILE, ControllerAgent, find_model_file, load_agent
+
+
+def search_command(cfg: dict, name: str) -> str:
+    """The ``agents search`` command that reproduces a searched controller's run (its recipe
+    seed; the other recipe settings are the shipped recipe's, which :func:`ship` checks)."""
+    cmd = f"python -m agents search --seeds {cfg['recipe_seed']}"
+    if cfg["generations"] != 10:
+        cmd += f" --generations {cfg['generations']}"
+    if cfg["population"] != 12:
+        cmd += f" --population {cfg['population']}"
+    return cmd + f" --out runs/{name}"
 
 
 def train_command(cfg: dict, name: str) -> str:
@@ -63,8 +76,10 @@ def ship(
     dest = zoo / check_name(name)
     if dest.exists() and not force:
         raise FileExistsError(f"zoo entry {dest} exists; pass --force to replace it")
+    agent = load_agent(run_dir, prefer_best=use_best)  # refuse a broken run before touching the zoo
+    if isinstance(agent, ControllerAgent):
+        return _ship_controller(run_dir, agent.config, name, dest, seeds)
     model_file = find_model_file(run_dir, prefer_best=use_best)
-    load_agent(run_dir, prefer_best=use_best)  # refuse a broken run before touching the zoo
     if dest.exists():
         shutil.rmtree(dest)
     dest.mkdir(parents=True)
@@ -79,6 +94,28 @@ def ship(
         train_command(cfg, name)
         + f"\n# then: python -m agents ship --run runs/{name} --name {name}"
         + f"{' --final' if not model_file.name.startswith('best_') else ''}\n"
+    )
+    write_evaluation(dest, name, seeds)
+    return dest
+
+
+def _ship_controller(run_dir: Path, cfg: dict, name: str, dest: Path, seeds: tuple[int, ...]) -> Path:
+    from .policy_search import SHIPPED
+
+    differs = [k for k, v in SHIPPED._asdict().items() if k not in ("generations", "population") and cfg.get(k) != v]
+    if differs:
+        raise ValueError(
+            f"{run_dir} was searched with other settings than `agents search` runs ({', '.join(differs)}); "
+            "its train_command.txt could not reproduce it"
+        )
+    if dest.exists():
+        shutil.rmtree(dest)
+    dest.mkdir(parents=True)
+    cfg = {**cfg, "kind": CONTROLLER_KIND, "name": name, "shipped_from": f"{run_dir.name}/{CONFIG_FILE}"}
+    (dest / CONFIG_FILE).write_text(json.dumps(cfg, indent=2))
+    (dest / "train_command.txt").write_text(
+        search_command(cfg, name) + f"\n# then: python -m agents ship --run runs/{name}/search-seed{cfg['recipe_seed']}"
+        f" --name {name}\n"
     )
     write_evaluation(dest, name, seeds)
     return dest

@@ -240,7 +240,9 @@ def evaluate(
     """Run a suite; returns one record per scored move and seed (keys: ``docs/benchmark.md``).
 
     ``policy_or_controller``: a controller name/instance (runs in one numba batch, with
-    ``n_workers`` numba threads if given), an iterative learning controller ("p-pi-ilc",
+    ``n_workers`` numba threads if given), an object whose ``controller`` attribute is a controller
+    instance (a searched controller loaded by ``agents.model_io.load_agent``: that controller,
+    under the object's ``name``), an iterative learning controller ("p-pi-ilc",
     "p-pi-fffo-ilc" or an :class:`presliding_env.ilc.ILC`: it learns each scenario's reference
     for ``ilc_iterations`` repetitions and the last one is scored; records carry
     ``ilc_iterations``) or an object with ``predict()`` (runs through the environment).  The
@@ -249,6 +251,9 @@ def evaluate(
     records: list[dict[str, Any]] = []
     _check_size(size)
     seeds = list(seeds)
+    if isinstance(getattr(policy_or_controller, "controller", None), Controller):
+        name = name or policy_or_controller.name
+        policy_or_controller = policy_or_controller.controller
     if not isinstance(suite, str):
         suite = list(suite)
         bad = [i for i, sc in enumerate(suite) if not isinstance(sc, Scenario)]

@@ -114,7 +114,7 @@ def _cli(*args):
 def test_cli_help_bad_argument_missing_model(capsys):
     from agents.__main__ import main
 
-    for cmd in ("train", "evaluate", "compare", "curves", "sweep", "ship"):  # in this process: a start-up each is 1 s
+    for cmd in ("train", "evaluate", "compare", "curves", "sweep", "search", "ship"):  # in-process: a start-up is 1 s
         with pytest.raises(SystemExit) as exit_:
             main([cmd, "--help"])
         assert exit_.value.code == 0 and "usage" in capsys.readouterr().out

@@ -76,7 +76,7 @@ def test_a_network_it_cannot_express_falls_back_to_torch_with_a_warning():
 def test_load_agent_numerics(tmp_path):
     from agents.compare import zoo_models
 
-    model_dir = zoo_models()[0]
+    model_dir = next(p for p in zoo_models() if (p / "model.zip").exists())  # a network, not a searched controller
     assert load_agent(model_dir, numerics="torch").numerics == "torch-float32"
     with pytest.raises(AgentLoadError, match="numerics='float16'"):
         load_agent(model_dir, numerics="float16")

@@ -119,7 +119,11 @@ def test_the_drift_check_catches_an_observation_change():
     assert problems, "a changed observation went unnoticed"
 
 
-@pytest.mark.parametrize("model_dir", zoo_models(), ids=lambda p: p.name)
+NETWORKS = [p for p in zoo_models() if (p / "model.zip").exists()]
+SEARCHED = [p for p in zoo_models() if not (p / "model.zip").exists()]
+
+
+@pytest.mark.parametrize("model_dir", NETWORKS, ids=lambda p: p.name)
 def test_shipped_train_command_still_reproduces_the_run_settings(model_dir):
     """train_command.txt names only the differences to agents/configs/<algo>.yml: after a
     config edit it must still give the shipped run's hyperparameters and env kwargs."""
@@ -147,3 +151,24 @@ def test_shipped_train_command_still_reproduces_the_run_settings(model_dir):
     if "policy_kwargs" in saved:  # runs of release 1 saved SB3's in-place use_sde=False
         saved["policy_kwargs"] = {k: v for k, v in saved["policy_kwargs"].items() if (k, v) != ("use_sde", False)}
     assert hp == saved
+
+
+@pytest.mark.parametrize("model_dir", SEARCHED, ids=lambda p: p.name)
+def test_shipped_search_command_still_reproduces_the_searched_controller(model_dir):
+    """A searched controller's train_command.txt is an ``agents search`` command: its recipe
+    (agents.policy_search.SHIPPED with the command's seed and size) is the one in config.json,
+    and the parameters recorded there still make the controller shipped beside them."""
+    import shlex
+
+    from agents.__main__ import build_parser
+    from agents.policy_search import SHIPPED, controller
+    from presliding_env.control import make_controller
+
+    cfg = json.loads((model_dir / "config.json").read_text())
+    line = (model_dir / "train_command.txt").read_text().splitlines()[0]
+    args = build_parser().parse_args(shlex.split(line)[3:])
+    assert args.command == "search" and args.seeds == [cfg["recipe_seed"]]
+    recipe = SHIPPED._replace(generations=args.generations, population=args.population)
+    assert {k: cfg[k] for k in recipe._fields} == recipe._asdict()
+    made = controller(cfg["parameters"], zoh=recipe.zoh, brake_plan=recipe.brake_plan)
+    assert made == make_controller(cfg["controller"])

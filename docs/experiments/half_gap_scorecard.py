@@ -19,13 +19,13 @@ import json
 import math
 from pathlib import Path
 
+from agents.policy_search import TWO_DOF
 from presliding_env.benchmark import LIMIT, evaluate, summarize
 from presliding_env.control import make_controller
 from presliding_env.oracle import has_stored_plans
 
 SUITES = ("settle", "robust", "duty", "paper")
 BASE, FFFO = "p-pi-fffo-ag", "p-pi-fffo"
-TWO_DOF = ("p-pi-2dof", "p-pi-fffo-ag-2dof", "p-pi-ag-2dof", "p-pi-ag-2dof-id", "p-pi-ag-2dof-la", "p-pi-ag-2dof-id-dd")
 CANDIDATES = (
     "p-pi-fffo-ag",
     "p-pi-2dof",
@@ -79,11 +79,12 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0, help="benchmark seed (another one: a held-out check)")
     ap.add_argument("--size", choices=("full", "reduced"), default="full")
     ap.add_argument("--searched", nargs="*", default=[], type=Path,
-                    help="folders with a best.json of docs/experiments/policy_search_la_dd.py")  # fmt: skip
+                    help="run folders of a policy search (agents search, policy_search_la_dd.py)")  # fmt: skip
     args = ap.parse_args()
     searched = {}
     for folder in args.searched:
-        found = json.loads((folder / "best.json").read_text())
+        file = folder / "config.json"
+        found = json.loads((file if file.exists() else folder / "best.json").read_text())  # best.json: older runs
         searched[folder.name] = make_controller(found["controller"])
     agents = []
     if args.models:

@@ -17,14 +17,9 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
-import time
-from collections.abc import Callable
-
-import numpy as np
-from cmaes import CMA
 
 import presliding_env as pe
+from agents.policy_search import cma_minimise
 from presliding_env.benchmark import evaluate, summarize
 from presliding_env.control import PPIFFFOAG2DOF
 
@@ -36,62 +31,6 @@ SPACE = [  # name, low, high, log scale
     ("approach_kv", 0.002, 0.06, True), ("approach_c", 80.0, 1500.0, True), ("approach_limit_nm", 0.05, 0.6, True),
     ("share", 0.15, 0.95, False), ("ff_scale", 0.6, 1.2, False), ("residual_filter_s", 0.5e-3, 6e-3, True),
 ]  # fmt: skip
-
-
-def _unit(space: list, name: str, value: float) -> float:
-    _, lo, hi, log = next(s for s in space if s[0] == name)
-    return (math.log(value / lo) / math.log(hi / lo)) if log else (value - lo) / (hi - lo)
-
-
-def decode(z: np.ndarray, space: list = SPACE) -> dict[str, float]:
-    """CMA-ES's unbounded coordinates → parameters: a logistic squash into each range (log
-    scale where marked)."""
-    out = {}
-    for (name, lo, hi, log), zi in zip(space, z, strict=True):
-        t = 1.0 / (1.0 + math.exp(-zi))
-        out[name] = lo * (hi / lo) ** t if log else lo + t * (hi - lo)
-    return out
-
-
-def encode(d: dict[str, float], space: list = SPACE) -> np.ndarray:
-    """The inverse of :func:`decode` (values at a range's end are pulled just inside it)."""
-    t = np.clip([_unit(space, name, d[name]) for name, *_ in space], 1e-3, 1 - 1e-3)
-    return np.log(t / (1 - t))
-
-
-def cma_minimise(
-    start: dict[str, float],
-    space: list,
-    objective: Callable[[dict[str, float]], tuple[float, dict]],
-    generations: int,
-    seed: int,
-    population: int,
-    sigma: float,
-    best: tuple[float, dict, dict] | None = None,
-    describe: Callable[[dict], str] = lambda summ: "",
-    archive: list[tuple[float, dict, dict]] | None = None,
-) -> tuple[float, dict, dict]:
-    """CMA-ES from ``start`` over ``space``: ``objective(point)`` → (cost, its summaries);
-    prints the best cost after each generation (and ``describe`` of its summaries); returns
-    the best (cost, point, summaries) seen, ``best`` included.  ``archive``, if given, gets
-    every evaluated (cost, point, summaries) appended."""
-    opt = CMA(mean=encode(start, space), sigma=sigma, seed=seed, population_size=population)
-    best = best or (math.inf, start, {})
-    t0 = time.time()
-    for g in range(generations):
-        told = []
-        for _ in range(opt.population_size):
-            z = opt.ask()
-            d = decode(z, space)
-            c, summ = objective(d)
-            told.append((z, c))
-            if archive is not None:
-                archive.append((c, d, summ))
-            if c < best[0]:
-                best = (c, d, summ)
-        opt.tell(told)
-        print(f"generation {g}: {time.time() - t0:.0f} s, best cost {best[0]:.1f}{describe(best[2])}", flush=True)
-    return best
 
 
 def controller(d: dict[str, float]) -> PPIFFFOAG2DOF:

@@ -22,9 +22,9 @@ import dataclasses
 import itertools
 
 import numpy as np
-from policy_search_la_dd import row, summaries, training_draws
 
 import presliding_env as pe
+from agents.policy_search import row, summaries, training_draws
 from presliding_env import layout as L
 from presliding_env.control import make_controller
 

@@ -1,0 +1,340 @@
+"""Policy search: CMA-ES over the parameters of the look-ahead, online-identifying,
+delay-testing 2-DOF structure (``python -m agents search``; docs/agents.md, "The searched
+compensator").
+
+The policy is P-PI-AG-2DOF-ID-DD with a trajectory look-ahead: up to fifteen parameters
+(:data:`SPACE`, :data:`PREVIEW_BRAKE`, :data:`DEADBAND`), squashed into ranges around the
+defaults and started at the combination of the two baselines P-PI-AG-2DOF-LA and
+P-PI-AG-2DOF-ID-DD (:data:`START`).  Each candidate runs the benchmark's suites on training
+draws (:data:`DRAWS`; never the benchmark's seed 0) and is scored by :func:`cost`, the parts of
+issue 22's bar for a learned compensator as penalties.  The result is a controller (its
+``to_dict``), which a run folder stores in ``config.json`` with ``"kind": "controller"``;
+:func:`agents.model_io.load_agent` loads it, and ``python -m agents ship`` puts it in the zoo.
+Needs the ``limit`` extra (cmaes).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from presliding_env.benchmark import evaluate, summarize
+from presliding_env.control import PPIAG2DOFIDDD, two_dof_accel
+
+SUITES = ("settle", "duty", "robust", "paper")
+TIMES = ("median_settling_time_s", "p90_settling_time_s")
+# the 2-DOF baselines whose best median and p90 on the same draws a candidate is held to
+TWO_DOF = ("p-pi-2dof", "p-pi-fffo-ag-2dof", "p-pi-ag-2dof", "p-pi-ag-2dof-id", "p-pi-ag-2dof-la", "p-pi-ag-2dof-id-dd")
+SPACE = [  # name, low, high, log scale
+    ("share", 0.3, 0.9, False), ("look_ahead", 10.0, 60.0, False),
+    ("landing_offset_mm", 0.001, 0.02, True), ("landing_tau_s", 0.002, 0.05, True),
+    ("approach_kv", 0.005, 0.05, True), ("approach_c", 100.0, 1500.0, True), ("approach_limit_nm", 0.05, 0.6, True),
+    ("kp", 0.005, 0.03, True), ("p", 40.0, 300.0, True),
+    ("delay_safe_kp", 0.003, 0.012, True), ("delay_safe_p", 25.0, 150.0, True),
+    ("delay_safe_residual_filter_s", 0.01, 0.2, True), ("identify_prior_samples", 1.0, 1e5, True),
+]  # fmt: skip
+PREVIEW_BRAKE = ("preview_share", 0.1, 0.6, False)  # the braking share onto the look-ahead
+DEADBAND = ("delay_safe_fffo_deadband_mm", 0.001, 0.015, True)  # the delay-safe loop's FFFO deadband
+START = {
+    "share": 0.6, "look_ahead": 40.0, "landing_offset_mm": 0.009, "landing_tau_s": 0.01, "approach_kv": 0.0175,
+    "approach_c": 400.0, "approach_limit_nm": 0.2, "kp": 0.01, "p": 100.0, "delay_safe_kp": 0.006,
+    "delay_safe_p": 50.0, "delay_safe_residual_filter_s": 0.05, "identify_prior_samples": 1.0, "preview_share": 0.3,
+    "delay_safe_fffo_deadband_mm": 0.006,
+}  # fmt: skip
+BEHIND_PER_MS = 60.0  # cost per ms by which a median or p90 is slower than the best 2-DOF baseline's
+
+
+class Recipe(NamedTuple):
+    """What a search runs: the structure's options and the search's size."""
+
+    identify: bool = True  # search the online identification's prior weight (else: identification off)
+    preview_brake: bool = True  # search the braking share onto the look-ahead
+    brake_plan: bool = True  # that braking decided once per move (needs preview_brake)
+    deadband: bool = True  # search the delay-safe loop's FFFO deadband
+    zoh: bool = False  # the sampled-exact trajectory
+    draws: str = "wide"
+    validate: int = 10  # the points of lowest training cost re-scored on validation draws
+    generations: int = 10
+    population: int = 12
+    behind_per_ms: float = BEHIND_PER_MS
+    hinge: bool = False  # count time only where it is slower than the best 2-DOF baseline's
+
+
+SHIPPED = Recipe()  # the recipe of the shipped `search-la-dd` (``python -m agents search``'s defaults)
+
+
+# -- the search space ---------------------------------------------------------------------
+def _unit(space: list, name: str, value: float) -> float:
+    _, lo, hi, log = next(s for s in space if s[0] == name)
+    return (math.log(value / lo) / math.log(hi / lo)) if log else (value - lo) / (hi - lo)
+
+
+def decode(z: np.ndarray, space: list) -> dict[str, float]:
+    """CMA-ES's unbounded coordinates → parameters: a logistic squash into each range (log
+    scale where marked)."""
+    out = {}
+    for (name, lo, hi, log), zi in zip(space, z, strict=True):
+        t = 1.0 / (1.0 + math.exp(-zi))
+        out[name] = lo * (hi / lo) ** t if log else lo + t * (hi - lo)
+    return out
+
+
+def encode(d: dict[str, float], space: list) -> np.ndarray:
+    """The inverse of :func:`decode` (values at a range's end are pulled just inside it)."""
+    t = np.clip([_unit(space, name, d[name]) for name, *_ in space], 1e-3, 1 - 1e-3)
+    return np.log(t / (1 - t))
+
+
+def cma_minimise(
+    start: dict[str, float],
+    space: list,
+    objective: Callable[[dict[str, float]], tuple[float, dict]],
+    generations: int,
+    seed: int,
+    population: int,
+    sigma: float,
+    best: tuple[float, dict, dict] | None = None,
+    describe: Callable[[dict], str] = lambda summ: "",
+    archive: list[tuple[float, dict, dict]] | None = None,
+) -> tuple[float, dict, dict]:
+    """CMA-ES (the ``cmaes`` package) from ``start`` over ``space``: ``objective(point)`` →
+    (cost, its summaries); prints the best cost after each generation (and ``describe`` of its
+    summaries); returns the best (cost, point, summaries) seen, ``best`` included.  ``archive``,
+    if given, gets every evaluated (cost, point, summaries) appended."""
+    try:
+        from cmaes import CMA
+    except ImportError as exc:
+        raise ImportError(f"the policy search needs cmaes: pip install -e '.[limit]' ({exc})") from None
+    opt = CMA(mean=encode(start, space), sigma=sigma, seed=seed, population_size=population)
+    best = best or (math.inf, start, {})
+    t0 = time.time()
+    for g in range(generations):
+        told = []
+        for _ in range(opt.population_size):
+            z = opt.ask()
+            d = decode(z, space)
+            c, summ = objective(d)
+            told.append((z, c))
+            if archive is not None:
+                archive.append((c, d, summ))
+            if c < best[0]:
+                best = (c, d, summ)
+        opt.tell(told)
+        print(f"generation {g}: {time.time() - t0:.0f} s, best cost {best[0]:.1f}{describe(best[2])}", flush=True)
+    return best
+
+
+def controller(d: dict[str, float], zoh: bool = False, brake_plan: bool = False) -> PPIAG2DOFIDDD:
+    """The structure at one point of the search space (without ``identify_prior_samples``
+    in it: no online identification; with ``preview_share``: the braking floor onto the
+    look-ahead as that share; ``zoh``: the sampled-exact trajectory, ``trajectory_zoh``;
+    ``brake_plan``: that braking decided once per move, ``trajectory_brake_plan``)."""
+    rest = {k: v for k, v in d.items() if k not in ("share", "look_ahead", "preview_share")}
+    rest.setdefault("delay_safe_fffo_deadband_mm", 0.0)  # without the deadband: the loop as searched before it
+    if zoh:
+        rest["trajectory_zoh"] = True
+    if brake_plan:
+        rest["trajectory_brake_plan"] = True
+    if "preview_share" in d:
+        rest["trajectory_preview_accel_mm_s2"] = two_dof_accel(share=d["preview_share"])
+    return dataclasses.replace(
+        PPIAG2DOFIDDD(),
+        trajectory_accel_mm_s2=two_dof_accel(share=d["share"]),
+        trajectory_preview_periods=int(round(d["look_ahead"])),
+        identify_inertia="identify_prior_samples" in d,
+        **rest,
+    )
+
+
+# -- training draws and the cost ----------------------------------------------------------
+class Draws(NamedTuple):
+    """Training draws per suite as (seed index, size) pairs (recipe seed k uses seeds base +
+    per_recipe·k + index), and what the cost charges per stop that never settles (None: 2000 ×
+    the unsettled share of the suite) and per rule break."""
+
+    base: int
+    per_recipe: int
+    suites: dict[str, list[tuple[int, str]]]
+    per_unsettled: float | None
+    per_break: float
+
+
+# "pair" (the first runs): the reduced suites of two seeds.  "wide": the full `settle` grid (18
+# distances: its p90 is no longer the 4th-slowest of 36 stops, which a search can place just
+# above), `duty` on three seeds, `robust` on two, `paper` on one; 100 per unsettled stop and per
+# rule break (the bar's hard parts outweigh any 1.7 ms of p90).
+DRAWS = {
+    "pair": Draws(1000, 2, {s: [(0, "reduced"), (1, "reduced")] for s in SUITES}, None, 30.0),
+    "wide": Draws(1100, 3, {
+        "settle": [(0, "full")], "duty": [(0, "reduced"), (1, "reduced"), (2, "reduced")],
+        "robust": [(0, "reduced"), (1, "reduced")], "paper": [(0, "reduced")],
+    }, 100.0, 100.0),
+}  # fmt: skip
+VALIDATION_OFFSET = 200  # validation: the same draws on seeds this much higher (1300+ for wide, 1200+ for pair)
+
+
+def training_draws(draws: str, recipe_seed: int, offset: int = 0) -> dict[str, list[tuple[int, str]]]:
+    """Per suite, the (seed, size) pairs recipe seed ``recipe_seed`` trains on (``offset``
+    added to every seed: its validation draws)."""
+    d = DRAWS[draws]
+    first = d.base + d.per_recipe * recipe_seed + offset
+    return {s: [(first + i, size) for i, size in pairs] for s, pairs in d.suites.items()}
+
+
+def summaries(ctrl: Any, draws: dict[str, list[tuple[int, str]]]) -> dict[str, dict]:
+    return {
+        s: summarize([r for seed, size in pairs for r in evaluate(ctrl, s, [seed], size=size)])[0]
+        for s, pairs in draws.items()
+    }
+
+
+def best_2dof(draws: dict[str, list[tuple[int, str]]]) -> dict[str, dict[str, float]]:
+    """Per suite, the best median and p90 [s] of the 2-DOF baselines on these draws."""
+    rows = [summaries(name, draws) for name in TWO_DOF]
+    return {s: {q: min(r[s][q] for r in rows) for q in TIMES} for s in draws}
+
+
+def cost(
+    summ: dict[str, dict],
+    fffo: dict[str, dict],
+    best: dict[str, dict[str, float]],
+    draws: str = "wide",
+    behind_per_ms: float = BEHIND_PER_MS,
+    hinge: bool = False,
+) -> float:
+    """Per suite: median + p90/2 [ms] ("never" counts as 600 ms), the stops that never settle
+    (100 each for ``wide``, 2000 per unit of unsettled share for ``pair``), the rule breaks (100
+    or 30 each), ``behind_per_ms`` per ms by which the median or p90 is slower than the best 2-DOF
+    baseline's on the same draws, and penalties for median / p90 overshoot above the
+    P-PI-FFFO's own + 1 µm there; ``hinge``: the median + p90/2 term counts only what is slower
+    than the best 2-DOF baseline's."""
+    per_unsettled, per_break = DRAWS[draws].per_unsettled, DRAWS[draws].per_break
+    j = 0.0
+    for s, r in summ.items():
+        floor = {q: min(best[s][q], 0.6) if hinge else 0.0 for q in TIMES}
+        j += 1e3 * max(0.0, min(r["median_settling_time_s"], 0.6) - floor["median_settling_time_s"])
+        j += 0.5e3 * max(0.0, min(r["p90_settling_time_s"], 0.6) - floor["p90_settling_time_s"])
+        unsettled = 1.0 - r["fraction_settled"]
+        j += 2000.0 * unsettled if per_unsettled is None else per_unsettled * round(unsettled * r["moves"])
+        j += per_break * r["rule_breaks"]
+        j += sum(behind_per_ms * 1e3 * max(0.0, min(r[q], 0.6) - min(best[s][q], 0.6)) for q in TIMES)
+        j += 5e3 * max(0.0, r["median_overshoot_mm"] - fffo[s]["median_overshoot_mm"] - 1e-3)
+        j += 2e3 * max(0.0, r["p90_overshoot_mm"] - fffo[s]["p90_overshoot_mm"] - 1e-3)
+    return j
+
+
+def scorer(
+    on: dict[str, list[tuple[int, str]]], draws: str, behind_per_ms: float = BEHIND_PER_MS, hinge: bool = False
+) -> tuple[Callable[[dict], float], dict[str, dict]]:
+    """The cost on these draws (against the P-PI-FFFO and the best 2-DOF baselines on them)
+    as a function of a candidate's summaries, and the P-PI-FFFO's summaries."""
+    fffo, bar = summaries("p-pi-fffo", on), best_2dof(on)
+    return (lambda summ: cost(summ, fffo, bar, draws, behind_per_ms, hinge)), fffo
+
+
+def row(summ: dict[str, dict]) -> str:
+    return " | ".join(
+        f"{s} {r['median_settling_time_s'] * 1e3:.1f}/{r['p90_settling_time_s'] * 1e3:.1f} ms "
+        f"{100 * r['fraction_settled']:.0f}% {r['rule_breaks']}br ov {r['median_overshoot_mm'] * 1e3:.1f}"
+        f"/{r['p90_overshoot_mm'] * 1e3:.1f} µm"
+        for s, r in summ.items()
+    )
+
+
+# -- the search ---------------------------------------------------------------------------
+def check_recipe(recipe: Recipe) -> None:
+    if recipe.draws not in DRAWS:
+        raise ValueError(f"draws={recipe.draws!r} is unknown; choose one of {', '.join(map(repr, sorted(DRAWS)))}")
+    if recipe.brake_plan and not recipe.preview_brake:
+        raise ValueError("brake_plan chooses between the full rate and the searched gentle one: it needs preview_brake")
+    for name, low in (("generations", 1), ("population", 4), ("validate", 0)):  # cmaes: population >= 4
+        value = getattr(recipe, name)
+        if not isinstance(value, int) or not low <= value <= 10_000:
+            raise ValueError(f"{name}={value!r} must be a whole number from {low} to 10000")
+
+
+def search(seed: int, recipe: Recipe = SHIPPED) -> dict[str, Any]:
+    """Run recipe seed ``seed`` (CMA-ES seed and training draws); returns the result record:
+    the recipe, the best parameters, the controller they make (``to_dict``), its training
+    summaries, the validation scores and the wall time."""
+    check_recipe(recipe)
+    t0 = time.time()  # the recipe's wall time: baselines, start, search and validation
+    training = training_draws(recipe.draws, seed)
+    space = SPACE if recipe.identify else [x for x in SPACE if x[0] != "identify_prior_samples"]
+    space = space + [PREVIEW_BRAKE] if recipe.preview_brake else space
+    space = space + [DEADBAND] if recipe.deadband else space
+    start = {name: START[name] for name, *_ in space}
+    make = functools.partial(controller, zoh=recipe.zoh, brake_plan=recipe.brake_plan)
+    score, fffo = scorer(training, recipe.draws, recipe.behind_per_ms, recipe.hinge)
+    for name in ("p-pi-fffo", "p-pi-ag-2dof-la", "p-pi-ag-2dof-id-dd"):
+        summ = fffo if name == "p-pi-fffo" else summaries(name, training)
+        print(f"{name:20s} {row(summ)}  cost {score(summ):.1f}", flush=True)
+    start_summ = summaries(make(start), training)
+    best: tuple[float, dict, dict] = (score(start_summ), start, start_summ)
+    print(f"{'start':20s} {row(start_summ)}  cost {best[0]:.1f}", flush=True)
+
+    def objective(d: dict[str, float]) -> tuple[float, dict]:
+        summ = summaries(make(d), training)
+        return score(summ), summ
+
+    archive: list[tuple[float, dict, dict]] = [best]
+    best = cma_minimise(start, space, objective, recipe.generations, seed, recipe.population, sigma=0.5, best=best,
+                        describe=lambda summ: f"  {row(summ)}", archive=archive)  # fmt: skip
+    validation = select_on_validation(
+        archive, recipe.validate, training_draws(recipe.draws, seed, VALIDATION_OFFSET), recipe, make
+    )
+    if validation:
+        best = min(validation, key=lambda v: v["training_cost"] + v["validation_cost"])["entry"]
+    return {
+        "recipe_seed": seed,
+        **recipe._asdict(),
+        "training_seeds": sorted({sd for pairs in training.values() for sd, _ in pairs}),
+        "training_draws": training,
+        "wall_s": round(time.time() - t0, 1),
+        "cost": best[0],
+        "validation": [{k: v for k, v in x.items() if k != "entry"} for x in validation],
+        "parameters": best[1],
+        "controller": make(best[1]).to_dict(),
+        "training_summary": best[2],
+    }
+
+
+def select_on_validation(
+    archive: list[tuple[float, dict, dict]],
+    k: int,
+    validation: dict[str, list[tuple[int, str]]],
+    recipe: Recipe,
+    make: Callable[[dict[str, float]], PPIAG2DOFIDDD],
+) -> list[dict[str, Any]]:
+    """The ``k`` points of lowest training cost in ``archive``, each made by ``make`` and
+    scored on the validation draws against their own baselines (the same cost); the recipe
+    keeps the lowest sum of the two costs.  Empty for ``k`` = 0."""
+    if k <= 0:
+        return []
+    t0 = time.time()
+    score, _ = scorer(validation, recipe.draws, recipe.behind_per_ms, recipe.hinge)
+    out = []
+    for entry in sorted(archive, key=lambda e: e[0])[:k]:
+        summ = summaries(make(entry[1]), validation)
+        out.append({"training_cost": entry[0], "validation_cost": score(summ), "entry": entry})
+        print(f"validation: training cost {entry[0]:.1f}, validation cost {out[-1]['validation_cost']:.1f}  "
+              f"{row(summ)}", flush=True)  # fmt: skip
+    print(f"validation of {len(out)} points: {time.time() - t0:.0f} s", flush=True)
+    return out
+
+
+def write_run(out: Path, result: dict[str, Any]) -> Path:
+    """A run folder for the searched controller: ``config.json`` with ``"kind": "controller"``
+    (what :func:`agents.model_io.load_agent` and ``agents ship`` read)."""
+    from .model_io import write_config
+
+    out.mkdir(parents=True, exist_ok=True)
+    write_config(out, {"kind": "controller", "algo": "cma-es", **result})
+    return out / "config.json"

@@ -1,0 +1,149 @@
+"""The policy search (agents.policy_search, ``python -m agents search``): its cost, a short search
+on a small draw, the run folder it writes and how evaluate, ship and export take that folder."""
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("cmaes")
+pytest.importorskip("stable_baselines3")
+
+from agents import policy_search as ps  # noqa: E402
+from agents.export import ExportError, export  # noqa: E402
+from agents.model_io import AgentLoadError, ControllerAgent, load_agent  # noqa: E402
+from presliding_env.benchmark import evaluate, summarize  # noqa: E402
+from presliding_env.control import PPIAG2DOFIDDD  # noqa: E402
+
+
+def _summary(median=0.005, p90=0.01, settled=1.0, moves=10, breaks=0, ov=0.001, ov90=0.002):
+    return {"median_settling_time_s": median, "p90_settling_time_s": p90, "fraction_settled": settled,
+            "moves": moves, "rule_breaks": breaks, "median_overshoot_mm": ov, "p90_overshoot_mm": ov90}  # fmt: skip
+
+
+def test_cost_charges_each_part_of_the_bar():
+    fffo = {"settle": _summary(ov=0.002, ov90=0.01)}
+    best = {"settle": {"median_settling_time_s": 0.005, "p90_settling_time_s": 0.01}}
+
+    def j(**kw):
+        return ps.cost({"settle": _summary(**kw)}, fffo, best, draws="wide")
+
+    base = j()
+    assert base == pytest.approx(5.0 + 5.0)  # median + p90/2 in ms, nothing else
+    assert j(settled=0.8) - base == pytest.approx(100.0 * 2)  # two of ten stops never settle
+    assert j(breaks=3) - base == pytest.approx(300.0)
+    assert j(p90=0.011) - base == pytest.approx(0.5 + 60.0)  # 1 ms over the best 2-DOF p90
+    assert j(ov=0.0035) - base == pytest.approx(5e3 * 0.0005)  # 0.5 µm over the FFFO's + 1 µm
+    assert j(median=math.inf) - base == pytest.approx(595.0 + 60.0 * 595.0)  # "never" counts as 600 ms
+    assert ps.cost({"settle": _summary(median=0.004)}, fffo, best, "wide", hinge=True) == 0.0  # below the bar
+
+
+def test_encode_decode_round_trip_and_the_ranges():
+    space = ps.SPACE + [ps.PREVIEW_BRAKE, ps.DEADBAND]
+    z = [(-1.0) ** i * 0.4 * i for i in range(len(space))]
+    assert ps.encode(ps.decode(z, space), space) == pytest.approx(z, abs=1e-9)
+    start = {name: ps.START[name] for name, *_ in space}  # a start at a range's end is pulled just inside
+    assert ps.decode(ps.encode(start, space), space) == pytest.approx(start, rel=0.02)
+    for z_far in (-40.0, 40.0):  # saturated: at the range's ends (to the last bit of the power)
+        far = ps.decode([z_far] * len(space), space)
+        assert all(lo * (1 - 1e-12) <= far[name] <= hi * (1 + 1e-12) for name, lo, hi, _ in space)
+
+
+def test_the_start_point_is_the_two_baselines_combined():
+    space = ps.SPACE + [ps.PREVIEW_BRAKE, ps.DEADBAND]
+    c = ps.controller({name: ps.START[name] for name, *_ in space}, brake_plan=True)
+    assert isinstance(c, PPIAG2DOFIDDD) and c.identify_inertia and c.trajectory_brake_plan
+    assert c.trajectory_preview_periods == 40 and c.delay_safe_fffo_deadband_mm == 0.006
+    assert c.trajectory_preview_accel_mm_s2 < c.trajectory_accel_mm_s2  # the gentle braking share 0.3 of 0.6
+    plain = ps.controller({name: ps.START[name] for name, *_ in ps.SPACE[:-1]})  # no identification, no deadband
+    assert not plain.identify_inertia and plain.delay_safe_fffo_deadband_mm == 0.0
+
+
+def test_bad_recipes_are_refused():
+    with pytest.raises(ValueError, match="draws='nope'"):
+        ps.check_recipe(ps.SHIPPED._replace(draws="nope"))
+    with pytest.raises(ValueError, match="needs preview_brake"):
+        ps.check_recipe(ps.SHIPPED._replace(preview_brake=False))
+    with pytest.raises(ValueError, match="generations=0"):
+        ps.check_recipe(ps.SHIPPED._replace(generations=0))
+    with pytest.raises(ValueError, match="population=3 must be a whole number from 4"):
+        ps.check_recipe(ps.SHIPPED._replace(population=3))
+
+
+@pytest.fixture(scope="module")
+def searched(tmp_path_factory):
+    """One generation of two candidates on the reduced `settle` suite of one training seed, the
+    best of them re-scored on its validation draw: the whole pipeline at a small size."""
+    tiny = ps.Draws(1000, 1, {"settle": [(0, "reduced")]}, 100.0, 100.0)
+    mp = pytest.MonkeyPatch()
+    mp.setitem(ps.DRAWS, "tiny", tiny)
+    mp.setattr(ps, "TWO_DOF", ("p-pi-ag-2dof-la",))  # one baseline for the bar, not six
+    recipe = ps.SHIPPED._replace(draws="tiny", generations=1, population=4, validate=1)
+    try:
+        result = ps.search(3, recipe)
+        again = ps.search(3, recipe)
+    finally:
+        mp.undo()
+    out = tmp_path_factory.mktemp("search") / "search-seed3"
+    ps.write_run(out, result)
+    return result, again, out
+
+
+def test_search_is_deterministic_and_records_what_it_found(searched):
+    result, again, out = searched
+    assert result["parameters"] == again["parameters"] and result["cost"] == again["cost"]
+    assert result["training_seeds"] == [1003] and len(result["validation"]) == 1
+    assert result["controller"]["controller"] == "p-pi-ag-2dof-id-dd"
+    cfg = json.loads((out / "config.json").read_text())
+    assert cfg["kind"] == "controller" and cfg["algo"] == "cma-es" and cfg["parameters"] == result["parameters"]
+    assert "versions" in cfg and "command" in cfg
+
+
+def test_a_search_run_loads_and_benchmarks_like_an_agent(searched):
+    _, _, out = searched
+    agent = load_agent(out)
+    assert isinstance(agent, ControllerAgent) and agent.name == "search-seed3"
+    assert agent.numerics == "float64-exact"
+    moves = evaluate(agent, "paper", size="reduced")
+    assert {r["controller"] for r in moves} == {"search-seed3"}
+    direct = evaluate(agent.controller, "paper", size="reduced")
+    assert [r["settling_time_s"] for r in moves] == [r["settling_time_s"] for r in direct]
+    assert summarize(moves)[0]["fraction_settled"] == 1.0
+    with pytest.raises(AgentLoadError, match="searched controller, not a model trained on"):
+        load_agent(out, env_id="PreslidingAxis-v0")
+    with pytest.raises(ExportError, match="searched controller, not a network"):
+        export(out, out / "x.npz")
+
+
+def test_a_broken_controller_config_is_refused(tmp_path):
+    (tmp_path / "config.json").write_text(json.dumps({"kind": "controller", "controller": {"controller": "nope"}}))
+    with pytest.raises(AgentLoadError, match="not a valid controller"):
+        load_agent(tmp_path)
+    (tmp_path / "config.json").write_text("[1, 2]")
+    with pytest.raises(AgentLoadError, match="JSON object"):
+        load_agent(tmp_path)
+
+
+def test_ship_of_a_search_run_writes_the_search_command(searched, tmp_path, monkeypatch):
+    import shlex
+
+    from agents import zoo
+    from agents.__main__ import build_parser
+
+    _, _, out = searched
+    calls = []
+    monkeypatch.setattr(zoo, "write_evaluation", lambda dest, name, seeds: calls.append((dest, name, seeds)))
+    with pytest.raises(ValueError, match="other settings than `agents search` runs \\(draws, validate\\)"):
+        zoo.ship(out, "searched", zoo=tmp_path)  # the tiny draws: no command reproduces them
+    cfg = json.loads((out / "config.json").read_text())
+    shipped_like = tmp_path / "run" / "search-seed3"
+    shipped_like.mkdir(parents=True)
+    (shipped_like / "config.json").write_text(json.dumps({**cfg, "draws": "wide", "validate": 10}))
+    dest = zoo.ship(shipped_like, "searched", zoo=tmp_path / "zoo")
+    assert calls == [(dest, "searched", (0,))]
+    assert not (dest / "model.zip").exists() and json.loads((dest / "config.json").read_text())["name"] == "searched"
+    line = (dest / "train_command.txt").read_text().splitlines()[0]
+    args = build_parser().parse_args(shlex.split(line)[3:])
+    assert (args.command, args.seeds, args.generations, args.population) == ("search", [3], 1, 4)
+    assert args.out == Path("runs/searched")
