@@ -184,10 +184,11 @@ def cmd_search(args: argparse.Namespace) -> int:
     runs = []
     for seed in args.seeds:
         out = args.out / f"search-seed{seed}"
-        if (out / "config.json").exists() and not args.force:
-            raise FileExistsError(f"{out} holds a finished search; pass --force to run it again")
-        result = search(seed, recipe)
         runs.append(out)
+        if (out / "config.json").exists() and not args.force:  # an interrupted command, run again
+            print(f"recipe seed {seed}: {out} holds its finished search (--force runs it again)", flush=True)
+            continue
+        result = search(seed, recipe, workers=args.workers)
         print(f"recipe seed {seed}: {result['wall_s']:.0f} s; wrote {write_run(out, result)}", flush=True)
     rows = seed_rows(runs, suites=args.table_suites, size=args.size)
     print(f"benchmark seed 0, {args.size} suites; IQM across runs with a 95 % bootstrap interval:")
@@ -347,9 +348,10 @@ def build_parser() -> argparse.ArgumentParser:
         description="Runs the recipe of the shipped search-la-dd for each --seeds (its CMA-ES seed and training "
         "draws; never the benchmark's seed 0): CMA-ES over the 15 parameters of P-PI-AG-2DOF-ID-DD with a "
         "trajectory look-ahead, scored on training draws by the parts of the half-gap bar, the 10 best points "
-        "re-scored on validation draws. Each seed writes OUT/search-seed<k>/config.json (about 9 min on two "
-        "cores), which agents evaluate, compare and ship take like a trained run. Then prints the per-seed "
-        "table on benchmark seed 0 with the IQM across seeds. Needs the limit extra (cmaes).",
+        "re-scored on validation draws. Each seed writes OUT/search-seed<k>/config.json (about 10 min on two "
+        "cores), which agents evaluate, compare and ship take like a trained run; a seed whose folder holds a "
+        "finished search is kept, so an interrupted command finishes when run again. Then prints the "
+        "per-seed table on benchmark seed 0 with the IQM across seeds. Needs the limit extra (cmaes).",
     )  # fmt: skip
     r.add_argument("--seeds", type=parse_seeds, default=[0], help="recipe seeds, e.g. 0-4 (default 0)")
     r.add_argument("--out", type=out_folder, default=Path("runs/search"), help="folder of runs (default runs/search)")
@@ -366,7 +368,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="suites of the per-seed table printed at the end (default: all four)",
     )  # fmt: skip
     r.add_argument("--size", choices=["full", "reduced"], default="full", help="size of those suites (default full)")
-    r.add_argument("--force", action="store_true", help="run a seed again whose folder holds a finished search")
+    r.add_argument(
+        "--workers", type=positive_int, default=min(os.cpu_count() or 1, SHIPPED.population),
+        help="processes that evaluate a generation's candidates, one numba thread each (default: one per CPU, at "
+        "most the population; 1: this process with numba's threads); the result does not depend on it",
+    )  # fmt: skip
+    r.add_argument("--force", action="store_true", help="search a seed again whose folder holds a finished search")
     r.set_defaults(func=cmd_search)
 
     z = sub.add_parser("ship", help="copy a run's model into agents/zoo/<name>/ with its benchmark evaluation")

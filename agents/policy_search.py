@@ -95,7 +95,7 @@ def encode(d: dict[str, float], space: list) -> np.ndarray:
 def cma_minimise(
     start: dict[str, float],
     space: list,
-    objective: Callable[[dict[str, float]], tuple[float, dict]],
+    objective: Callable[[dict[str, float]], tuple[float, dict]] | None,
     generations: int,
     seed: int,
     population: int,
@@ -103,24 +103,34 @@ def cma_minimise(
     best: tuple[float, dict, dict] | None = None,
     describe: Callable[[dict], str] = lambda summ: "",
     archive: list[tuple[float, dict, dict]] | None = None,
+    objective_many: Callable[[list[dict[str, float]]], list[tuple[float, dict]]] | None = None,
 ) -> tuple[float, dict, dict]:
     """CMA-ES (the ``cmaes`` package) from ``start`` over ``space``: ``objective(point)`` →
-    (cost, its summaries); prints the best cost after each generation (and ``describe`` of its
-    summaries); returns the best (cost, point, summaries) seen, ``best`` included.  ``archive``,
-    if given, gets every evaluated (cost, point, summaries) appended."""
+    (cost, its summaries), or ``objective_many(points)`` → one (cost, summaries) per point for a
+    whole generation at once (what a pool of workers evaluates); the result is the same either
+    way.  Prints the best cost after each generation (and ``describe`` of its summaries);
+    returns the best (cost, point, summaries) seen, ``best`` included.  ``archive``, if given,
+    gets every evaluated (cost, point, summaries) appended."""
     try:
         from cmaes import CMA
     except ImportError as exc:
         raise ImportError(f"the policy search needs cmaes: pip install -e '.[limit]' ({exc})") from None
+    if objective_many is None:
+        if objective is None:
+            raise ValueError("cma_minimise needs objective or objective_many")
+        single = objective
+
+        def objective_many(points: list[dict[str, float]]) -> list[tuple[float, dict]]:
+            return [single(d) for d in points]
+
     opt = CMA(mean=encode(start, space), sigma=sigma, seed=seed, population_size=population)
     best = best or (math.inf, start, {})
     t0 = time.time()
     for g in range(generations):
+        zs = [opt.ask() for _ in range(opt.population_size)]
+        points = [decode(z, space) for z in zs]
         told = []
-        for _ in range(opt.population_size):
-            z = opt.ask()
-            d = decode(z, space)
-            c, summ = objective(d)
+        for z, d, (c, summ) in zip(zs, points, objective_many(points), strict=True):
             told.append((z, c))
             if archive is not None:
                 archive.append((c, d, summ))
@@ -195,10 +205,48 @@ def summaries(ctrl: Any, draws: dict[str, list[tuple[int, str]]]) -> dict[str, d
     }
 
 
-def best_2dof(draws: dict[str, list[tuple[int, str]]]) -> dict[str, dict[str, float]]:
-    """Per suite, the best median and p90 [s] of the 2-DOF baselines on these draws."""
-    rows = [summaries(name, draws) for name in TWO_DOF]
-    return {s: {q: min(r[s][q] for r in rows) for q in TIMES} for s in draws}
+def _one_thread() -> None:
+    import numba
+
+    numba.set_num_threads(1)
+
+
+class Evaluator:
+    """``many(controllers, draws)``: each controller's :func:`summaries`, in ``workers`` processes
+    of one numba thread each (spawned once, reused) or, for ``workers`` = 1, here with numba's
+    threads.  The records are the same bits either way (each scenario runs on its own); the
+    pool keeps both cores busy, where one batch at a time leaves them idle between batches."""
+
+    def __init__(self, workers: int = 1) -> None:
+        if not isinstance(workers, int) or not 1 <= workers <= 256:
+            raise ValueError(f"workers={workers!r} must be a whole number from 1 to 256")
+        self.pool = None
+        if workers > 1:
+            import multiprocessing
+            from concurrent.futures import ProcessPoolExecutor
+
+            ctx = multiprocessing.get_context("spawn")  # numba's OpenMP threads do not survive a fork
+            self.pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_one_thread)
+
+    def many(self, controllers: list[Any], draws: dict[str, list[tuple[int, str]]]) -> list[dict[str, dict]]:
+        if self.pool is None:
+            return [summaries(c, draws) for c in controllers]
+        return list(self.pool.map(summaries, controllers, [draws] * len(controllers)))
+
+    def close(self) -> None:
+        if self.pool is not None:
+            self.pool.shutdown()
+
+    def __enter__(self) -> Evaluator:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def best_2dof(rows: list[dict[str, dict]]) -> dict[str, dict[str, float]]:
+    """Per suite, the best median and p90 [s] of the 2-DOF baselines' summaries ``rows``."""
+    return {s: {q: min(r[s][q] for r in rows) for q in TIMES} for s in rows[0]}
 
 
 def cost(
@@ -231,12 +279,18 @@ def cost(
 
 
 def scorer(
-    on: dict[str, list[tuple[int, str]]], draws: str, behind_per_ms: float = BEHIND_PER_MS, hinge: bool = False
-) -> tuple[Callable[[dict], float], dict[str, dict]]:
+    on: dict[str, list[tuple[int, str]]],
+    draws: str,
+    behind_per_ms: float = BEHIND_PER_MS,
+    hinge: bool = False,
+    evaluator: Evaluator | None = None,
+) -> tuple[Callable[[dict], float], dict[str, dict[str, dict]]]:
     """The cost on these draws (against the P-PI-FFFO and the best 2-DOF baselines on them)
-    as a function of a candidate's summaries, and the P-PI-FFFO's summaries."""
-    fffo, bar = summaries("p-pi-fffo", on), best_2dof(on)
-    return (lambda summ: cost(summ, fffo, bar, draws, behind_per_ms, hinge)), fffo
+    as a function of a candidate's summaries, and the baselines' summaries by name."""
+    names = ("p-pi-fffo", *TWO_DOF)
+    rows = dict(zip(names, (evaluator or Evaluator()).many(list(names), on), strict=True))
+    fffo, bar = rows["p-pi-fffo"], best_2dof([rows[n] for n in TWO_DOF])
+    return (lambda summ: cost(summ, fffo, bar, draws, behind_per_ms, hinge)), rows
 
 
 def row(summ: dict[str, dict]) -> str:
@@ -260,35 +314,41 @@ def check_recipe(recipe: Recipe) -> None:
             raise ValueError(f"{name}={value!r} must be a whole number from {low} to 10000")
 
 
-def search(seed: int, recipe: Recipe = SHIPPED) -> dict[str, Any]:
-    """Run recipe seed ``seed`` (CMA-ES seed and training draws); returns the result record:
-    the recipe, the best parameters, the controller they make (``to_dict``), its training
-    summaries, the validation scores and the wall time."""
+def search(seed: int, recipe: Recipe = SHIPPED, workers: int = 1) -> dict[str, Any]:
+    """Run recipe seed ``seed`` (CMA-ES seed and training draws) with ``workers`` evaluating
+    processes (the result does not depend on it); returns the result record: the recipe, the best
+    parameters, the controller they make (``to_dict``), its training summaries, the validation
+    scores and the wall time."""
     check_recipe(recipe)
     t0 = time.time()  # the recipe's wall time: baselines, start, search and validation
+    with Evaluator(workers) as evaluator:
+        result = _search(seed, recipe, evaluator)
+    return {**result, "wall_s": round(time.time() - t0, 1)}
+
+
+def _search(seed: int, recipe: Recipe, evaluator: Evaluator) -> dict[str, Any]:
     training = training_draws(recipe.draws, seed)
     space = SPACE if recipe.identify else [x for x in SPACE if x[0] != "identify_prior_samples"]
     space = space + [PREVIEW_BRAKE] if recipe.preview_brake else space
     space = space + [DEADBAND] if recipe.deadband else space
     start = {name: START[name] for name, *_ in space}
     make = functools.partial(controller, zoh=recipe.zoh, brake_plan=recipe.brake_plan)
-    score, fffo = scorer(training, recipe.draws, recipe.behind_per_ms, recipe.hinge)
-    for name in ("p-pi-fffo", "p-pi-ag-2dof-la", "p-pi-ag-2dof-id-dd"):
-        summ = fffo if name == "p-pi-fffo" else summaries(name, training)
-        print(f"{name:20s} {row(summ)}  cost {score(summ):.1f}", flush=True)
-    start_summ = summaries(make(start), training)
+    score, baselines = scorer(training, recipe.draws, recipe.behind_per_ms, recipe.hinge, evaluator)
+    for name in [n for n in ("p-pi-fffo", "p-pi-ag-2dof-la", "p-pi-ag-2dof-id-dd") if n in baselines]:
+        print(f"{name:20s} {row(baselines[name])}  cost {score(baselines[name]):.1f}", flush=True)
+    start_summ = evaluator.many([make(start)], training)[0]
     best: tuple[float, dict, dict] = (score(start_summ), start, start_summ)
     print(f"{'start':20s} {row(start_summ)}  cost {best[0]:.1f}", flush=True)
 
-    def objective(d: dict[str, float]) -> tuple[float, dict]:
-        summ = summaries(make(d), training)
-        return score(summ), summ
+    def objective_many(points: list[dict[str, float]]) -> list[tuple[float, dict]]:
+        return [(score(summ), summ) for summ in evaluator.many([make(d) for d in points], training)]
 
     archive: list[tuple[float, dict, dict]] = [best]
-    best = cma_minimise(start, space, objective, recipe.generations, seed, recipe.population, sigma=0.5, best=best,
-                        describe=lambda summ: f"  {row(summ)}", archive=archive)  # fmt: skip
+    best = cma_minimise(start, space, None, recipe.generations, seed, recipe.population, sigma=0.5, best=best,
+                        describe=lambda summ: f"  {row(summ)}", archive=archive,
+                        objective_many=objective_many)  # fmt: skip
     validation = select_on_validation(
-        archive, recipe.validate, training_draws(recipe.draws, seed, VALIDATION_OFFSET), recipe, make
+        archive, recipe.validate, training_draws(recipe.draws, seed, VALIDATION_OFFSET), recipe, make, evaluator
     )
     if validation:
         best = min(validation, key=lambda v: v["training_cost"] + v["validation_cost"])["entry"]
@@ -297,7 +357,6 @@ def search(seed: int, recipe: Recipe = SHIPPED) -> dict[str, Any]:
         **recipe._asdict(),
         "training_seeds": sorted({sd for pairs in training.values() for sd, _ in pairs}),
         "training_draws": training,
-        "wall_s": round(time.time() - t0, 1),
         "cost": best[0],
         "validation": [{k: v for k, v in x.items() if k != "entry"} for x in validation],
         "parameters": best[1],
@@ -312,6 +371,7 @@ def select_on_validation(
     validation: dict[str, list[tuple[int, str]]],
     recipe: Recipe,
     make: Callable[[dict[str, float]], PPIAG2DOFIDDD],
+    evaluator: Evaluator | None = None,
 ) -> list[dict[str, Any]]:
     """The ``k`` points of lowest training cost in ``archive``, each made by ``make`` and
     scored on the validation draws against their own baselines (the same cost); the recipe
@@ -319,10 +379,11 @@ def select_on_validation(
     if k <= 0:
         return []
     t0 = time.time()
-    score, _ = scorer(validation, recipe.draws, recipe.behind_per_ms, recipe.hinge)
+    evaluator = evaluator or Evaluator()
+    score, _ = scorer(validation, recipe.draws, recipe.behind_per_ms, recipe.hinge, evaluator)
+    entries = sorted(archive, key=lambda e: e[0])[:k]
     out = []
-    for entry in sorted(archive, key=lambda e: e[0])[:k]:
-        summ = summaries(make(entry[1]), validation)
+    for entry, summ in zip(entries, evaluator.many([make(e[1]) for e in entries], validation), strict=True):
         out.append({"training_cost": entry[0], "validation_cost": score(summ), "entry": entry})
         print(f"validation: training cost {entry[0]:.1f}, validation cost {out[-1]['validation_cost']:.1f}  "
               f"{row(summ)}", flush=True)  # fmt: skip

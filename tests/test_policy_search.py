@@ -69,6 +69,8 @@ def test_bad_recipes_are_refused():
         ps.check_recipe(ps.SHIPPED._replace(generations=0))
     with pytest.raises(ValueError, match="population=3 must be a whole number from 4"):
         ps.check_recipe(ps.SHIPPED._replace(population=3))
+    with pytest.raises(ValueError, match="workers=0 must be a whole number from 1"):
+        ps.Evaluator(0)
 
 
 @pytest.fixture(scope="module")
@@ -82,7 +84,7 @@ def searched(tmp_path_factory):
     recipe = ps.SHIPPED._replace(draws="tiny", generations=1, population=4, validate=1)
     try:
         result = ps.search(3, recipe)
-        again = ps.search(3, recipe)
+        again = ps.search(3, recipe, workers=2)  # the same search in a pool of two processes
     finally:
         mp.undo()
     out = tmp_path_factory.mktemp("search") / "search-seed3"
@@ -91,8 +93,9 @@ def searched(tmp_path_factory):
 
 
 def test_search_is_deterministic_and_records_what_it_found(searched):
+    """The same recipe seed gives the same search, in this process or in a pool of workers."""
     result, again, out = searched
-    assert result["parameters"] == again["parameters"] and result["cost"] == again["cost"]
+    assert {k: v for k, v in result.items() if k != "wall_s"} == {k: v for k, v in again.items() if k != "wall_s"}
     assert result["training_seeds"] == [1003] and len(result["validation"]) == 1
     assert result["controller"]["controller"] == "p-pi-ag-2dof-id-dd"
     cfg = json.loads((out / "config.json").read_text())
@@ -147,3 +150,18 @@ def test_ship_of_a_search_run_writes_the_search_command(searched, tmp_path, monk
     args = build_parser().parse_args(shlex.split(line)[3:])
     assert (args.command, args.seeds, args.generations, args.population) == ("search", [3], 1, 4)
     assert args.out == Path("runs/searched")
+
+
+def test_the_search_command_keeps_a_finished_seed_and_prints_the_seed_table(searched, tmp_path, capsys):
+    """``agents search`` run again after an interrupt: the seed whose folder holds a finished
+    search is not searched again, and the per-seed table with the IQM covers it."""
+    import shutil
+
+    from agents.__main__ import main
+
+    _, _, out = searched
+    shutil.copytree(out, tmp_path / "search-seed3")
+    code = main(["search", "--seeds", "3", "--out", str(tmp_path), "--table-suites", "paper", "--size", "reduced"])
+    printed = capsys.readouterr().out
+    assert code == 0 and "holds its finished search" in printed and "generation" not in printed
+    assert "| search-seed3 | paper |" in printed and "IQM of 1" in printed
