@@ -19,15 +19,16 @@ from presliding_env.benchmark import SUITES, summarize
 from .compare import ZOO_DIR, benchmark_records
 from .config import load_config
 from .model_io import CONFIG_FILE, CONTROLLER_KIND, VECNORM_FILE, ControllerAgent, find_model_file, load_agent
+from .policy_search import SHIPPED
 
 
 def search_command(cfg: dict, name: str) -> str:
     """The ``agents search`` command that reproduces a searched controller's run (its recipe
     seed; the other recipe settings are the shipped recipe's, which :func:`ship` checks)."""
     cmd = f"python -m agents search --seeds {cfg['recipe_seed']}"
-    if cfg["generations"] != 10:
+    if cfg["generations"] != SHIPPED.generations:
         cmd += f" --generations {cfg['generations']}"
-    if cfg["population"] != 12:
+    if cfg["population"] != SHIPPED.population:
         cmd += f" --population {cfg['population']}"
     return cmd + f" --out runs/{name}"
 
@@ -100,8 +101,6 @@ def ship(
 
 
 def _ship_controller(run_dir: Path, cfg: dict, name: str, dest: Path, seeds: tuple[int, ...]) -> Path:
-    from .policy_search import SHIPPED
-
     differs = [k for k, v in SHIPPED._asdict().items() if k not in ("generations", "population") and cfg.get(k) != v]
     if differs:
         raise ValueError(

@@ -93,12 +93,30 @@ from agents.compare import zoo_models  # noqa: E402
 from agents.model_io import load_agent  # noqa: E402
 
 
+def test_the_drift_check_catches_a_changed_searched_parameter():
+    """Not blind for a searched controller either: its position gain 2 % higher, as a changed
+    structure or default would make it, moves its records."""
+    import dataclasses
+
+    model_dir = next(p for p in zoo_models() if json.loads((p / "config.json").read_text()).get("kind") == "controller")
+    recorded = json.loads((model_dir / "evaluation.json").read_text())
+    agent = load_agent(model_dir)
+    agent.controller = dataclasses.replace(agent.controller, p=agent.controller.p * 1.02)
+    assert drift(agent, recorded, {"settle": _sample_scenarios()["settle"], "duty": make_suite("duty", 0)})
+
+
 @pytest.mark.parametrize("model_dir", zoo_models(), ids=lambda p: p.name)
 def test_shipped_model_matches_its_recorded_evaluation(model_dir):
     recorded = json.loads((model_dir / "evaluation.json").read_text())
     agent = load_agent(model_dir)
     assert agent.numerics == "float64-exact"
-    assert drift(agent, recorded, _sample_scenarios()) == []
+    scenarios = _sample_scenarios()
+    if getattr(agent, "controller", None) is not None:
+        # a searched controller runs in one numba batch, whose encoder noise is drawn for the
+        # batch's longest reference (docs/known-limits.md): the noisy `duty` cycles are re-run
+        # in the batch they were recorded in, the whole suite (2 s)
+        scenarios["duty"] = make_suite("duty", 0)
+    assert drift(agent, recorded, scenarios) == []
 
 
 def test_the_drift_check_catches_an_observation_change():
