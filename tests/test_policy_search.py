@@ -75,9 +75,9 @@ def test_bad_recipes_are_refused():
 
 @pytest.fixture(scope="module")
 def searched(tmp_path_factory):
-    """One generation of two candidates on the reduced `settle` suite of one training seed, the
-    best of them re-scored on its validation draw: the whole pipeline at a small size."""
-    tiny = ps.Draws(1000, 1, {"settle": [(0, "reduced")]}, 100.0, 100.0)
+    """One generation of four candidates on the `paper` profile of one training seed, the best
+    of them re-scored on its validation draw: the whole pipeline at a small size."""
+    tiny = ps.Draws(1000, 1, {"paper": [(0, "reduced")]}, 100.0, 100.0)
     mp = pytest.MonkeyPatch()
     mp.setitem(ps.DRAWS, "tiny", tiny)
     mp.setattr(ps, "TWO_DOF", ("p-pi-ag-2dof-la",))  # one baseline for the bar, not six
