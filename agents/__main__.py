@@ -430,7 +430,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 1
     except ImportError as exc:
-        if "sweep" in str(exc):
+        if "sweep" in str(exc) or "cmaes" in str(exc):
             print(f"error: {exc}", file=sys.stderr)
         else:
             print(f"error: {exc}; install the agents extra: pip install -e '.[agents]' torch==2.13.0", file=sys.stderr)

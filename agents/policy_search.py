@@ -92,6 +92,14 @@ def encode(d: dict[str, float], space: list) -> np.ndarray:
     return np.log(t / (1 - t))
 
 
+def _cma_class() -> Any:
+    try:
+        from cmaes import CMA
+    except ImportError as exc:
+        raise ImportError(f"the policy search needs cmaes: pip install -e '.[limit]' ({exc})") from None
+    return CMA
+
+
 def cma_minimise(
     start: dict[str, float],
     space: list,
@@ -111,10 +119,7 @@ def cma_minimise(
     way.  Prints the best cost after each generation (and ``describe`` of its summaries);
     returns the best (cost, point, summaries) seen, ``best`` included.  ``archive``, if given,
     gets every evaluated (cost, point, summaries) appended."""
-    try:
-        from cmaes import CMA
-    except ImportError as exc:
-        raise ImportError(f"the policy search needs cmaes: pip install -e '.[limit]' ({exc})") from None
+    CMA = _cma_class()
     if objective_many is None:
         if objective is None:
             raise ValueError("cma_minimise needs objective or objective_many")
@@ -320,6 +325,7 @@ def search(seed: int, recipe: Recipe = SHIPPED, workers: int = 1) -> dict[str, A
     parameters, the controller they make (``to_dict``), its training summaries, the validation
     scores and the wall time."""
     check_recipe(recipe)
+    _cma_class()  # before the baselines run: a missing cmaes fails at once
     t0 = time.time()  # the recipe's wall time: baselines, start, search and validation
     with Evaluator(workers) as evaluator:
         result = _search(seed, recipe, evaluator)

@@ -165,3 +165,15 @@ def test_the_search_command_keeps_a_finished_seed_and_prints_the_seed_table(sear
     printed = capsys.readouterr().out
     assert code == 0 and "holds its finished search" in printed and "generation" not in printed
     assert "| search-seed3 | paper |" in printed and "IQM of 1" in printed
+
+
+def test_without_cmaes_the_search_says_which_extra_before_it_runs_anything(monkeypatch, capsys):
+    import sys
+
+    from agents.__main__ import main
+
+    monkeypatch.setitem(sys.modules, "cmaes", None)  # as on an install without the limit extra
+    with pytest.raises(ImportError, match=r"needs cmaes: pip install -e '\.\[limit\]'"):
+        ps.search(0)
+    assert main(["search", "--seeds", "0", "--out", "unused"]) == 3
+    assert "pip install -e '.[limit]'" in capsys.readouterr().err
