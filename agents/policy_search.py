@@ -219,8 +219,9 @@ def _one_thread() -> None:
 class Evaluator:
     """``many(controllers, draws)``: each controller's :func:`summaries`, in ``workers`` processes
     of one numba thread each (spawned once, reused) or, for ``workers`` = 1, here with numba's
-    threads.  The records are the same bits either way (each scenario runs on its own); the
-    pool keeps both cores busy, where one batch at a time leaves them idle between batches."""
+    threads.  The records are the same bits either way: a worker runs the same whole-suite
+    batches as this process would, and numba's thread count does not change a batch's result.
+    The pool keeps both cores busy, where one batch at a time leaves them idle between batches."""
 
     def __init__(self, workers: int = 1) -> None:
         if not isinstance(workers, int) or not 1 <= workers <= 256:
