@@ -74,7 +74,7 @@ def export_arrays(agent: Any) -> dict[str, np.ndarray]:
 
 def export(model_dir: str | Path, out: str | Path, fmt: str = "npz") -> Path:
     """Export the agent in ``model_dir`` (run, checkpoint or zoo folder) to ``out``."""
-    from .model_io import load_agent
+    from .model_io import ControllerAgent, load_agent
 
     if fmt not in FORMATS:
         raise ExportError(f"--format {fmt!r} is not supported; choose one of {', '.join(FORMATS)}")
@@ -82,7 +82,7 @@ def export(model_dir: str | Path, out: str | Path, fmt: str = "npz") -> Path:
     if out.suffix != f".{fmt}":
         raise ExportError(f"--out {out}: the file name must end in .{fmt} for --format {fmt}")
     agent = load_agent(model_dir)
-    if getattr(agent, "controller", None) is not None:
+    if isinstance(agent, ControllerAgent):
         raise ExportError(
             f"{model_dir} is a searched controller, not a network: a drive runs it as the controller of its "
             "config.json (presliding_env.control.make_controller), no export needed"

@@ -146,8 +146,6 @@ class ControllerAgent:
     batch as the reference controllers (float64 kernels: the same bits on every CPU)."""
 
     numerics = "float64-exact"
-    env_id = None  # it acts on the plant directly, not through an env's residual action
-    normalizer = None
 
     def __init__(self, controller: Any, config: dict[str, Any], name: str, model_file: Path) -> None:
         self.controller = controller

@@ -78,46 +78,45 @@ def ship(
     if dest.exists() and not force:
         raise FileExistsError(f"zoo entry {dest} exists; pass --force to replace it")
     agent = load_agent(run_dir, prefer_best=use_best)  # refuse a broken run before touching the zoo
-    if isinstance(agent, ControllerAgent):
-        return _ship_controller(run_dir, agent.config, name, dest, seeds)
-    model_file = find_model_file(run_dir, prefer_best=use_best)
+    if isinstance(agent, ControllerAgent):  # a searched controller: config.json is all there is
+        _check_reproducible(run_dir, agent.config)
+        model_file = None
+        cfg = {**agent.config, "kind": CONTROLLER_KIND, "name": name, "shipped_from": f"{run_dir.name}/{CONFIG_FILE}"}
+        command = search_command(cfg, name) + (
+            f"\n# then: python -m agents ship --run runs/{name}/search-seed{cfg['recipe_seed']} --name {name}\n"
+        )
+    else:
+        model_file = find_model_file(run_dir, prefer_best=use_best)
+        cfg = json.loads((run_dir / CONFIG_FILE).read_text())
+        cfg.update(name=name, shipped_from=f"{run_dir.name}/{model_file.name}")
+        command = (
+            train_command(cfg, name)
+            + f"\n# then: python -m agents ship --run runs/{name} --name {name}"
+            + f"{' --final' if not model_file.name.startswith('best_') else ''}\n"
+        )
     if dest.exists():
         shutil.rmtree(dest)
     dest.mkdir(parents=True)
-    shutil.copy(model_file, dest / "model.zip")
-    vn = run_dir / (("best_" if model_file.name.startswith("best_") else "") + VECNORM_FILE)
-    if vn.exists():
-        shutil.copy(vn, dest / VECNORM_FILE)
-    cfg = json.loads((run_dir / CONFIG_FILE).read_text())
-    cfg.update(name=name, shipped_from=f"{run_dir.name}/{model_file.name}")
+    if model_file is not None:
+        shutil.copy(model_file, dest / "model.zip")
+        vn = run_dir / (("best_" if model_file.name.startswith("best_") else "") + VECNORM_FILE)
+        if vn.exists():
+            shutil.copy(vn, dest / VECNORM_FILE)
     (dest / CONFIG_FILE).write_text(json.dumps(cfg, indent=2))
-    (dest / "train_command.txt").write_text(
-        train_command(cfg, name)
-        + f"\n# then: python -m agents ship --run runs/{name} --name {name}"
-        + f"{' --final' if not model_file.name.startswith('best_') else ''}\n"
-    )
+    (dest / "train_command.txt").write_text(command)
     write_evaluation(dest, name, seeds)
     return dest
 
 
-def _ship_controller(run_dir: Path, cfg: dict, name: str, dest: Path, seeds: tuple[int, ...]) -> Path:
+def _check_reproducible(run_dir: Path, cfg: dict) -> None:
+    """A searched controller ships only if ``agents search`` reproduces it: the shipped recipe,
+    but for the generations and population its command can set."""
     differs = [k for k, v in SHIPPED._asdict().items() if k not in ("generations", "population") and cfg.get(k) != v]
     if differs:
         raise ValueError(
             f"{run_dir} was searched with other settings than `agents search` runs ({', '.join(differs)}); "
             "its train_command.txt could not reproduce it"
         )
-    if dest.exists():
-        shutil.rmtree(dest)
-    dest.mkdir(parents=True)
-    cfg = {**cfg, "kind": CONTROLLER_KIND, "name": name, "shipped_from": f"{run_dir.name}/{CONFIG_FILE}"}
-    (dest / CONFIG_FILE).write_text(json.dumps(cfg, indent=2))
-    (dest / "train_command.txt").write_text(
-        search_command(cfg, name) + f"\n# then: python -m agents ship --run runs/{name}/search-seed{cfg['recipe_seed']}"
-        f" --name {name}\n"
-    )
-    write_evaluation(dest, name, seeds)
-    return dest
 
 
 def write_evaluation(dest: Path, name: str | None = None, seeds: tuple[int, ...] = (0,)) -> dict:
