@@ -14,6 +14,14 @@ HERE = Path(__file__).resolve().parent
 # trainings spent a third of their time in a second torch thread (a tiny SAC run, 22 -> 16 s).
 # Read by torch when it is first imported; numba keeps its own thread count.
 os.environ.setdefault("OMP_NUM_THREADS", "1")
+# numba likewise: in an xdist worker, its share of the cores (one on a 2-core machine), for
+# this process and every process it starts.  Two workers of two numba threads each on two
+# cores oversubscribe them (docs/testing.md: the suite 228.6 -> 210.9 s, the training-resume
+# test 24.8 -> 8.4 s).  Set before numba is first imported.
+_workers = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
+if _workers > 1:
+    _cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+    os.environ.setdefault("NUMBA_NUM_THREADS", str(max(1, _cpus // _workers)))
 sys.path.insert(0, str(HERE))  # pytest puts it there only after the session start
 from warm_kernels import GROUPS, marker  # noqa: E402
 

@@ -252,16 +252,30 @@ def test_threads_follow_the_cpus_and_give_the_same_results():
         PreslidingAxisVectorEnv(4, threads=0)
     with pytest.raises(ValueError, match="parallel must be True or False"):
         PreslidingAxisVectorEnv(4, parallel="yes")
-    threaded = PreslidingAxisVectorEnv(64, parallel=True, randomize="wide", hold_s=0.05)
-    serial = PreslidingAxisVectorEnv(64, parallel=False, randomize="wide", hold_s=0.05)
-    threaded.reset(seed=3)
-    serial.reset(seed=3)
-    rng = np.random.default_rng(0)
-    for _ in range(150):
-        a = rng.uniform(-1, 1, (64, 1)).astype(np.float32)
-        o1, r1, *_ = threaded.step(a)
-        o2, r2, *_ = serial.step(a)
-        assert np.array_equal(o1, o2) and np.array_equal(r1, r2)
+    # threaded against serial in a process of two numba threads: the test session gives each
+    # of its workers one (tests/conftest.py), where "threaded" would run on one thread
+    code = (
+        "import numba, numpy as np\n"
+        "from presliding_env.envs.vector_env import PreslidingAxisVectorEnv\n"
+        "assert numba.get_num_threads() == 2\n"
+        "threaded = PreslidingAxisVectorEnv(64, parallel=True, threads=2, randomize='wide', hold_s=0.05)\n"
+        "serial = PreslidingAxisVectorEnv(64, parallel=False, randomize='wide', hold_s=0.05)\n"
+        "threaded.reset(seed=3)\n"
+        "serial.reset(seed=3)\n"
+        "rng = np.random.default_rng(0)\n"
+        "for _ in range(150):\n"
+        "    a = rng.uniform(-1, 1, (64, 1)).astype(np.float32)\n"
+        "    o1, r1, *_ = threaded.step(a)\n"
+        "    o2, r2, *_ = serial.step(a)\n"
+        "    assert np.array_equal(o1, o2) and np.array_equal(r1, r2)\n"
+        "print('same')\n"
+    )
+    import subprocess
+    import sys
+
+    env = {**os.environ, "NUMBA_NUM_THREADS": "2"}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert out.returncode == 0 and out.stdout.strip() == "same", out.stderr[-2000:]
 
 
 def test_a_sweep_trial_of_one_cpu_steps_serially():
