@@ -29,7 +29,8 @@ from .references import Reference, paper_profile
 from .simulate import Trajectory, simulate_batch
 
 LIMIT = "limit"  # the privileged planner's name in evaluate() and the tables
-SUITE_VERSION = "3"  # 3: mismatched plants draw a computation delay; settled = stays 20 ms in the band
+SUITE_VERSION = "4"  # 4: each scenario's encoder noise is its own stream (seed, name), in any batch
+# 3: mismatched plants draw a computation delay; settled = stays 20 ms in the band
 # 2: robust/duty plants vary friction along the stroke; 2SEP memory, refined impacts
 
 
@@ -214,7 +215,8 @@ def simulate_scenarios(
 ) -> list[Trajectory]:
     """Each scenario's reference on its own plant and sensors, in one numba batch:
     ``simulate_batch`` with the scenarios' references, axes, frictions and sensors
-    (``controller``: a name, instance or dict, or one per scenario)."""
+    (``controller``: a name, instance or dict, or one per scenario); each scenario's encoder
+    noise is its own stream, drawn from ``seed`` and its name."""
     scenarios = list(scenarios)
     return simulate_batch(
         [sc.reference for sc in scenarios],
@@ -224,6 +226,7 @@ def simulate_scenarios(
         [sc.sensors for sc in scenarios],
         seed=seed,
         residuals_nm=residuals_nm,
+        noise_keys=[sc.name for sc in scenarios],
     )
 
 
@@ -280,6 +283,7 @@ def evaluate(
                 [sc.sensors for sc in scenarios],
                 iterations=ilc_iterations,
                 seed=seed,
+                noise_keys=[sc.name for sc in scenarios],
             )
             for sc, tr in zip(scenarios, trs, strict=True):
                 records += _records_from_trajectory(cname, sc, seed, tr, {"ilc_iterations": ilc_iterations})

@@ -213,10 +213,13 @@ def learn(
     iterations: int = 40,
     seed: int = 0,
     feedforward_nm: list[np.ndarray] | None = None,
+    noise_keys: list[str] | None = None,
 ) -> tuple[list[Trajectory], list[ILCHistory]]:
     """``iterations`` learning repetitions of every reference (all in one batch each), then the
     scored repetition with the learned feed-forward.  Returns that repetition's trajectories
-    and each reference's :class:`ILCHistory`.  ``feedforward_nm`` starts from a learned one."""
+    and each reference's :class:`ILCHistory`.  ``feedforward_nm`` starts from a learned one;
+    ``noise_keys``: each reference's noise stream (``simulate_batch``; the benchmark passes the
+    scenarios' names), fresh noise in every repetition."""
     check_int("learn", "iterations", iterations, 0, 10_000)
     n = len(references)
     u = [np.zeros(r.n_steps) for r in references] if feedforward_nm is None else [np.array(f) for f in feedforward_nm]
@@ -234,7 +237,10 @@ def learn(
     seeds = np.random.SeedSequence([seed, 0x11C]).generate_state(iterations + 1)
     trs: list[Trajectory] = []
     for j in range(iterations + 1):
-        trs = simulate_batch(list(references), ilc.base, axes, frictions, sensors, seed=int(seeds[j]), residuals_nm=u)
+        trs = simulate_batch(
+            list(references), ilc.base, axes, frictions, sensors, seed=int(seeds[j]), residuals_nm=u,
+            noise_keys=noise_keys,
+        )  # fmt: skip
         for i in range(n):
             e = trs[i].error_mm
             hist[i].error_rms_mm.append(float(np.sqrt(np.mean(e[scored[i]] ** 2))))

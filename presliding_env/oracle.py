@@ -282,7 +282,7 @@ def plan_scenario(
 ) -> np.ndarray:
     """The limit's torque commands for one :class:`presliding_env.benchmark.Scenario`, for
     controller ``"none"``; ``noise``: the encoder-noise samples its replay will draw
-    (:func:`presliding_env.simulate.batch_noise`).  ``refine=False``: bang-bang only."""
+    (:func:`presliding_env.simulate.episode_noise`).  ``refine=False``: bang-bang only."""
     from .simulate import prepare
 
     ref = scenario.reference
@@ -309,14 +309,15 @@ def plan_scenario(
 
 
 def limit_torques(scenarios, seed: int, refine: bool = True, n_workers: int = 1) -> list[np.ndarray]:
-    """:func:`plan_scenario` for each scenario, with the noise a ``simulate_batch(...,
-    seed=seed)`` replay of the whole list draws; ``n_workers`` processes."""
+    """:func:`plan_scenario` for each scenario, with the noise its benchmark replay at ``seed``
+    draws (its own stream: :func:`presliding_env.simulate.episode_noise` of its name);
+    ``n_workers`` processes."""
     from .simulate import batch_noise, prepare
 
-    n_max = max(sc.reference.n_steps for sc in scenarios)
     params = np.array([prepare(sc.reference, "none", sc.axis, sc.friction, sc.sensors)[1] for sc in scenarios])
-    noise = batch_noise(params, n_max, seed)
-    jobs = [(sc, noise[b, : sc.reference.n_steps], refine) for b, sc in enumerate(scenarios)]
+    lengths = [sc.reference.n_steps for sc in scenarios]
+    noise = batch_noise(params, lengths, seed, [sc.name for sc in scenarios])
+    jobs = [(sc, noise[b, :n], refine) for b, (sc, n) in enumerate(zip(scenarios, lengths, strict=True))]
     if n_workers <= 1:
         return [plan_scenario(*j) for j in jobs]
     from concurrent.futures import ProcessPoolExecutor

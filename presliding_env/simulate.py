@@ -6,6 +6,7 @@ environments call — and record one row per control step in the format of :mod:
 
 from __future__ import annotations
 
+import zlib
 from typing import Any
 
 import numpy as np
@@ -115,11 +116,32 @@ def simulate(
     return Trajectory(rec, reference, p, s)
 
 
-def batch_noise(params: np.ndarray, n_steps: int, seed: int | None) -> np.ndarray:
-    """The encoder-noise samples of a batch (one row per episode, zero where the episode has no
-    noise), as :func:`simulate_batch` draws them from ``seed``."""
-    noise = np.random.default_rng(seed).standard_normal((params.shape[0], n_steps))
-    noise[params[:, L.NOISE_STD] <= 0] = 0.0
+NOISE_STREAM = 5  # the seed sequence [5, seed, crc32(key)] draws one episode's encoder noise
+
+
+def episode_noise(seed: int, key: str, n_steps: int) -> np.ndarray:
+    """One episode's standard-normal encoder-noise samples, from its own stream: a function of
+    ``seed`` and the episode's ``key`` (a benchmark scenario's name) alone, so an episode sees
+    the same noise in any batch, and the first samples of a longer draw are the samples of a
+    shorter one."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed={seed!r} must be a whole number >= 0")
+    return np.random.default_rng([NOISE_STREAM, int(seed), zlib.crc32(str(key).encode())]).standard_normal(n_steps)
+
+
+def batch_noise(params: np.ndarray, lengths: list[int], seed: int | None, keys: list[str] | None = None) -> np.ndarray:
+    """The encoder-noise samples of a batch as :func:`simulate_batch` draws them: row ``b`` holds
+    :func:`episode_noise` of ``seed`` and ``keys[b]`` (default: the row number) over the episode's
+    own ``lengths[b]`` steps, then zeros; rows whose episode has no noise are zero.  ``seed``
+    None: a fresh seed, not reproducible."""
+    nb = params.shape[0]
+    if len(lengths) != nb or (keys is not None and len(keys) != nb):
+        raise ValueError(f"batch_noise: {nb} episodes, {len(lengths)} lengths and {len(keys or [])} keys")
+    root = int(np.random.SeedSequence().entropy) if seed is None else seed
+    noise = np.zeros((nb, max(lengths)))
+    for b, n in enumerate(lengths):
+        if params[b, L.NOISE_STD] > 0:
+            noise[b, :n] = episode_noise(root, keys[b] if keys is not None else str(b), n)
     return noise
 
 
@@ -131,6 +153,7 @@ def simulate_batch(
     sensors: list[SensorParams | None] | SensorParams | None = None,
     seed: int | None = None,
     residuals_nm: list[Any] | None = None,
+    noise_keys: list[str] | None = None,
 ) -> list[Trajectory]:
     """Simulate many episodes in parallel (numba prange over rows).
 
@@ -138,6 +161,10 @@ def simulate_batch(
     references are padded to the longest by holding their last value (padding is dropped
     from the returned trajectories).  ``residuals_nm``: one torque array per episode (its
     reference's length), added to the controller output as in :func:`simulate`.
+
+    Encoder noise: each episode draws its own stream from ``seed`` and its entry of
+    ``noise_keys`` (default: its row number; the benchmark passes the scenarios' names), so
+    an episode's noise does not depend on the other episodes of the batch (:func:`batch_noise`).
     """
     if not isinstance(references, (list, tuple)):
         raise ValueError(f"simulate_batch: references must be a list of Reference, got {type(references).__name__}")
@@ -162,7 +189,9 @@ def simulate_batch(
         states[b], params[b] = prepare(ref, ctrl[b], ax[b], fr[b], se[b])
         x_ref[b, : ref.n_steps] = ref.x_ref_mm
         x_ref[b, ref.n_steps :] = ref.x_ref_mm[-1]
-    noise = batch_noise(params, n_max, seed)
+    if noise_keys is not None and len(noise_keys) != nb:
+        raise ValueError(f"noise_keys has {len(noise_keys)} entries for {nb} references")
+    noise = batch_noise(params, [r.n_steps for r in references], seed, noise_keys)
     residual = np.zeros((nb, n_max))
     if residuals_nm is not None:
         if len(residuals_nm) != nb:

@@ -195,12 +195,9 @@ def test_the_training_evaluation_scores_every_stop_of_each_suite():
         def predict(self, obs, state=None, episode_start=None, deterministic=True):
             return np.zeros((obs.shape[0], 1), np.float32), state
 
-    # noise-free plants only: the env draws encoder noise from its own seeded stream, the batch
-    # from the benchmark seed, so a noisy plant is the same plant under other noise
-    suites = {
-        name: [sc for sc in make_suite(name, EVAL_SEED, "reduced") if sc.sensors.noise_std_mm == 0][:6]
-        for name in ("settle", "duty")
-    }
+    # noisy plants among them: the env draws each scenario's noise from the stream the batch does
+    suites = {name: make_suite(name, EVAL_SEED, "reduced")[:6] for name in ("settle", "duty")}
+    assert any(sc.sensors.noise_std_mm > 0 for sc in suites["duty"])
     records, per_suite = evaluate_suites(ZeroResidual(), suites, EVAL_SEED)
     base = {name: summarize(evaluate("p-pi-fffo-ag", scs, seeds=[EVAL_SEED]))[0] for name, scs in suites.items()}
     n_stops = sum(len(sc.reference.measured) for sc in suites["duty"])

@@ -2,9 +2,12 @@ import math
 import subprocess
 import sys
 
+import gymnasium as gym
 import numpy as np
 import pytest
 
+import presliding_env  # noqa: F401  (registers the envs)
+from presliding_env import layout as L
 from presliding_env import metrics as M
 from presliding_env.benchmark import evaluate, make_suite, summarize
 
@@ -240,6 +243,55 @@ def test_one_period_of_delay_makes_the_approach_gain_rattle_the_motor_across_the
     assert span > sc.axis.backlash_mm, (span, sc.axis.backlash_mm)  # 26.5 µm across an 11.6 µm gap
     assert tail("p-pi-fffo-ag", replace(sc.sensors, delay_steps=0))[0] < 0.05  # 0.019 Nm
     assert tail({"controller": "p-pi-fffo", "kp": 0.005}, sc.sensors)[0] < 0.05  # 0.009 Nm
+
+
+def test_a_scenario_has_the_same_noise_in_any_batch_and_through_the_env():
+    """Each scenario's encoder noise is its own stream (seed, name): a part of a noisy suite
+    run alone scores as it does within the whole suite, and a policy that adds nothing,
+    through the env, scores every noisy `robust` and `duty` stop exactly as its controller."""
+    from presliding_env.simulate import batch_noise, episode_noise
+
+    class Zero:
+        env_kwargs = {"base_controller": "p-pi-fffo-ag"}
+
+        def predict(self, obs, state=None, episode_start=None, deterministic=True):
+            return np.zeros((obs.shape[0], 1), np.float32), state
+
+    keys = ("scenario", "settling_time_s", "overshoot_mm", "final_error_mm", "peak_torque_nm")
+    for suite in ("robust", "duty"):
+        scenarios = make_suite(suite, 3, "reduced")
+        noisy = [i for i, sc in enumerate(scenarios) if sc.sensors.noise_std_mm > 0]
+        assert noisy
+        whole = evaluate("p-pi-fffo-ag", scenarios, seeds=[3], name="x")
+        part = [scenarios[i] for i in noisy[-2:]]  # other rows and another longest reference
+        alone = evaluate("p-pi-fffo-ag", part, seeds=[3], name="x")
+        names = {sc.name for sc in part}
+        within = [r for r in whole if r["scenario"].split("/move")[0] in names or r["scenario"] in names]
+        assert alone and [[r[k] for k in keys] for r in alone] == [[r[k] for k in keys] for r in within]
+        env = evaluate(Zero(), scenarios, seeds=[3], name="x")
+        assert [[r[k] for k in keys] for r in env] == [[r[k] for k in keys] for r in whole]
+    # another seed or name is another stream; a longer draw starts with the shorter one
+    a = episode_noise(3, "duty/cycle1", 500)
+    assert np.array_equal(a[:200], episode_noise(3, "duty/cycle1", 200))
+    assert not np.array_equal(a, episode_noise(4, "duty/cycle1", 500))
+    assert not np.array_equal(a, episode_noise(3, "duty/cycle2", 500))
+    with pytest.raises(ValueError, match="seed=-1 must be a whole number >= 0"):
+        episode_noise(-1, "x", 10)
+    with pytest.raises(ValueError, match="2 episodes, 1 lengths"):
+        batch_noise(np.zeros((2, L.N_PARAMS)), [10], 0)
+
+
+def test_the_noise_seed_reset_option_needs_a_scenario():
+    env = gym.make("PreslidingAxis-v0")
+    with pytest.raises(ValueError, match="noise_seed names a scenario's noise stream; it needs scenario"):
+        env.reset(seed=0, options={"noise_seed": 0})
+    sc = next(sc for sc in make_suite("robust", 0, "reduced") if sc.sensors.noise_std_mm > 0)
+    env.reset(seed=0, options={"scenario": sc, "noise_seed": 7})
+    from presliding_env.simulate import episode_noise
+
+    assert np.array_equal(
+        env.unwrapped.episode.noise[: sc.reference.n_steps], episode_noise(7, sc.name, sc.reference.n_steps)
+    )
 
 
 @pytest.mark.parametrize("base", ["p-pi-ag-2dof-id", "p-pi-ag-2dof-la", "p-pi-ag-2dof-id-dd"])

@@ -102,7 +102,7 @@ def test_the_drift_check_catches_a_changed_searched_parameter():
     recorded = json.loads((model_dir / "evaluation.json").read_text())
     agent = load_agent(model_dir)
     agent.controller = dataclasses.replace(agent.controller, p=agent.controller.p * 1.02)
-    assert drift(agent, recorded, {"settle": _sample_scenarios()["settle"], "duty": make_suite("duty", 0)})
+    assert drift(agent, recorded, _sample_scenarios())
 
 
 @pytest.mark.parametrize("model_dir", zoo_models(), ids=lambda p: p.name)
@@ -110,13 +110,7 @@ def test_shipped_model_matches_its_recorded_evaluation(model_dir):
     recorded = json.loads((model_dir / "evaluation.json").read_text())
     agent = load_agent(model_dir)
     assert agent.numerics == "float64-exact"
-    scenarios = _sample_scenarios()
-    if getattr(agent, "controller", None) is not None:
-        # a searched controller runs in one numba batch, whose encoder noise is drawn for the
-        # batch's longest reference (docs/known-limits.md): the noisy `duty` cycles are re-run
-        # in the batch they were recorded in, the whole suite (2 s)
-        scenarios["duty"] = make_suite("duty", 0)
-    assert drift(agent, recorded, scenarios) == []
+    assert drift(agent, recorded, _sample_scenarios()) == []
 
 
 def test_the_drift_check_catches_an_observation_change():

@@ -18,7 +18,7 @@ from ..params import AxisParams, SensorParams, build_params
 from ..references import DEFAULT_TS, Reference, paper_profile, settling_move
 from .episode import Episode, step_info
 from .episode_layout import EP_K
-from .kernels import env_step, new_episode_array
+from .kernels import REF_PAD, env_step, new_episode_array
 from .observation import (
     MAX_PREVIEW_STEPS,
     OBS_LIMIT,
@@ -29,7 +29,7 @@ from .observation import (
     observation_table,
 )
 
-RESET_OPTIONS = ("distance_mm", "start_mm", "approach_mm", "params", "scenario")
+RESET_OPTIONS = ("distance_mm", "start_mm", "approach_mm", "params", "scenario", "noise_seed")
 
 
 REWARD_WHILE = ("always", "holding")  # when the error term of the reward counts
@@ -182,6 +182,7 @@ class PreslidingAxisEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
         options = dict(options or {})
+        noise = None
         unknown = set(options) - set(RESET_OPTIONS)
         if unknown:
             raise ValueError(f"reset options {sorted(unknown)} are unknown; known: {', '.join(RESET_OPTIONS)}")
@@ -193,13 +194,19 @@ class PreslidingAxisEnv(gym.Env):
                 raise ValueError(
                     f"reset options: scenario must be a presliding_env.benchmark.Scenario, got {type(sc).__name__}"
                 )
-            others = sorted(set(options) - {"scenario"})
+            others = sorted(set(options) - {"scenario", "noise_seed"})
             if others:
                 raise ValueError(
                     f"reset options: scenario fixes the plant and the reference; {others} cannot go with it"
                 )
             axis, friction, sensors, ref = sc.axis, sc.friction, sc.sensors, sc.reference
             params_info = {"axis": axis.to_dict(), "friction": friction.to_dict(), "sensors": sensors.to_dict()}
+            if "noise_seed" in options:  # the scenario's own noise stream, as the benchmark's batch draws it
+                from ..simulate import episode_noise
+
+                noise = episode_noise(options["noise_seed"], sc.name, ref.n_steps + REF_PAD)
+        elif "noise_seed" in options:
+            raise ValueError("reset options: noise_seed names a scenario's noise stream; it needs scenario")
         else:
             axis, friction, sensors, params_info = self.randomizer.draw(
                 self.np_random, self.axis, self.friction, self.sensors, options.get("params")
@@ -210,17 +217,19 @@ class PreslidingAxisEnv(gym.Env):
                 f"reset options: axis.control_period_s={axis.control_period_s:g} s differs from the reference's "
                 f"dt={ref.dt:g} s; the env's references are sampled at {ref.dt:g} s"
             )
-        self._begin_episode(build_params(axis, friction, sensors, self.controller), ref, params_info)
+        self._begin_episode(build_params(axis, friction, sensors, self.controller), ref, params_info, noise)
         return self.episode.obs.astype(np.float32), self._info(-1)
 
-    def _begin_episode(self, p: np.ndarray, ref: Reference, params_info: dict[str, Any] | None = None) -> None:
+    def _begin_episode(
+        self, p: np.ndarray, ref: Reference, params_info: dict[str, Any] | None = None, noise: np.ndarray | None = None
+    ) -> None:
         # the whole-torque action scales by this episode's torque limit (a replayed plant may have its own)
         scale = float(p[L.U_MAX]) if self.controller.name == "none" else self.max_residual_nm
         scalars = new_episode_array(
             scale, self.w_action, self.w_rate, self.privileged, self.w_overshoot, self.symlog_at,
             self.preview_at, self.preview_steps, self.reward_while == "holding",
         )  # fmt: skip
-        self.episode = Episode.new(p, ref, self.np_random, self.n_obs, scalars, params_info, self.preview_steps)
+        self.episode = Episode.new(p, ref, self.np_random, self.n_obs, scalars, params_info, self.preview_steps, noise)
         self._distance = float(self.episode.move.distance_mm)
         self._plant_params = p.copy()
 

@@ -88,11 +88,18 @@ class Episode:
         scalars: np.ndarray,
         params_info: dict[str, Any] | None = None,
         preview_steps: int = 0,
+        noise: np.ndarray | None = None,
     ) -> Episode:
-        """A fresh episode at rest at the reference's start; noise drawn from ``rng`` if any."""
+        """A fresh episode at rest at the reference's start; noise drawn from ``rng`` if any
+        (``noise``: these standard-normal samples instead, ``reference.n_steps + REF_PAD`` of them)."""
         n = reference.n_steps
         pad = max(REF_PAD, preview_steps + 1)  # the reference (not the noise or record) covers the preview
-        noise = rng.standard_normal(n + REF_PAD) if params[L.NOISE_STD] > 0 else np.zeros(n + REF_PAD)
+        if params[L.NOISE_STD] <= 0:
+            noise = np.zeros(n + REF_PAD)
+        elif noise is None:
+            noise = rng.standard_normal(n + REF_PAD)
+        elif noise.shape != (n + REF_PAD,):
+            raise ValueError(f"Episode.new: noise has shape {noise.shape}, the episode needs ({n + REF_PAD},)")
         scalars[EP_N_STEPS] = n
         scalars[EP_END_STEP] = reference.moves[reference.measured[-1]].end_step
         if len(reference.measured) > 1:  # several scored stops: obs 6 counts from the latest one

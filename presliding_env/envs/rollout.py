@@ -18,7 +18,9 @@ from ..record import N_REC, Trajectory
 def rollout_policy(
     policy: Any, scenarios: Sequence[Any], seed: int, env_kwargs: dict[str, Any] | None = None
 ) -> list[Trajectory]:
-    """Deterministic rollouts of ``policy`` on ``scenarios``; sub-env i is seeded ``seed + i``.
+    """Deterministic rollouts of ``policy`` on ``scenarios``; sub-env i is seeded ``seed + i``,
+    and each scenario's encoder noise is its own stream of ``seed`` and its name, the noise the
+    benchmark's batch gives it (``reset`` option ``noise_seed``).
 
     ``policy.env_kwargs`` (if present) or ``env_kwargs`` configure the env (base controller,
     residual limit, observation options); randomization is off — the scenario fixes the plant.
@@ -32,7 +34,7 @@ def rollout_policy(
     venv = PreslidingAxisVectorEnv(num_envs=n, autoreset_mode="Disabled", **kwargs)
     n_steps = max(sc.reference.n_steps for sc in scenarios)
     venv.record = np.zeros((n, n_steps, N_REC))
-    obs, _ = venv.reset(seed=seed, options={"scenarios": list(scenarios)})
+    obs, _ = venv.reset(seed=seed, options={"scenarios": list(scenarios), "noise_seed": seed})
     normalize = getattr(policy, "normalize_obs", None)
     state = None
     start = np.ones((n,), dtype=bool)
