@@ -298,8 +298,8 @@ def test_the_noise_seed_reset_option_needs_a_scenario():
 def test_a_zero_residual_on_the_previewing_2dof_through_the_env_scores_as_the_controller(base):
     """The env hands P-PI-AG-2DOF-ID (and -ID-DD) its 10-period and P-PI-AG-2DOF-LA its
     40-period reference preview as the simulator does: a policy that adds nothing scores every
-    `settle` move exactly as the controller itself (a noiseless suite, so the two noise streams
-    do not enter)."""
+    `settle` move exactly as the controller itself (noisy suites through the env:
+    ``test_a_scenario_has_the_same_noise_in_any_batch_and_through_the_env``)."""
 
     class Zero:
         env_kwargs = {"base_controller": base}
