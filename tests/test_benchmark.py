@@ -266,7 +266,7 @@ def test_a_scenario_has_the_same_noise_in_any_batch_and_through_the_env():
         part = [scenarios[i] for i in noisy[-2:]]  # other rows and another longest reference
         alone = evaluate("p-pi-fffo-ag", part, seeds=[3], name="x")
         names = {sc.name for sc in part}
-        within = [r for r in whole if r["scenario"].split("/move")[0] in names or r["scenario"] in names]
+        within = [r for r in whole if r["scenario"].split("/move")[0] in names]  # a duty stop: <cycle>/move<j>@...
         assert alone and [[r[k] for k in keys] for r in alone] == [[r[k] for k in keys] for r in within]
         env = evaluate(Zero(), scenarios, seeds=[3], name="x")
         assert [[r[k] for k in keys] for r in env] == [[r[k] for k in keys] for r in whole]

@@ -16,6 +16,7 @@ from ..friction import make_friction
 from ..moves import DutyCycleDistribution, MoveDistribution
 from ..params import AxisParams, SensorParams, build_params
 from ..references import DEFAULT_TS, Reference, paper_profile, settling_move
+from ..simulate import episode_noise
 from .episode import Episode, step_info
 from .episode_layout import EP_K
 from .kernels import REF_PAD, env_step, new_episode_array
@@ -202,8 +203,6 @@ class PreslidingAxisEnv(gym.Env):
             axis, friction, sensors, ref = sc.axis, sc.friction, sc.sensors, sc.reference
             params_info = {"axis": axis.to_dict(), "friction": friction.to_dict(), "sensors": sensors.to_dict()}
             if "noise_seed" in options:  # the scenario's own noise stream, as the benchmark's batch draws it
-                from ..simulate import episode_noise
-
                 noise = episode_noise(options["noise_seed"], sc.name, ref.n_steps + REF_PAD)
         elif "noise_seed" in options:
             raise ValueError("reset options: noise_seed names a scenario's noise stream; it needs scenario")
