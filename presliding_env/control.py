@@ -313,7 +313,9 @@ def controller_step(s, p, x_ref: float, u_residual: float) -> float:
         jm, fc = p[L.FF_M], p[L.FF_FC]
         if p[L.ID_ON] != 0.0:
             identify_step(s, p)
-            jm, fc = s[L.ID_J], s[L.ID_FC]
+            jm = s[L.ID_J]
+            if p[L.ID_FC_ON] != 0.0:
+                fc = s[L.ID_FC]
         x_ref, w_ff, a_ff = trajectory_step(s, p, x_ref)
         u_ff = jm * a_ff + p[L.FF_C] * w_ff + fc * detmath.tanh(w_ff)
     e = x_ref - s[L.X_MEAS]
@@ -446,6 +448,7 @@ class Controller:
         False, "2-DOF: feed-forward inertia and Coulomb level identified online (least squares on the encoder)"
     )
     identify_prior_samples: float = param(1.0, "... the nominal model's weight, in samples", low=0, high=1e6)
+    identify_coulomb: bool = param(True, "... the Coulomb level from the estimate too (off: the nominal one)")
     trajectory_preview_periods: int = param(
         0, "2-DOF: while the reference moves, the trajectory chases it this many periods ahead (0: off)",
         low=0, high=1000,

@@ -164,7 +164,11 @@ CTRL, KP, KI, PGAIN, IGAIN, ANTIWINDUP, AG_KV, AG_C, AG_LIMIT = PARAMS.block(
     ("AG_C", "approach_c"),  # its velocity command per mm of error [1/s]
     ("AG_LIMIT", "approach_limit_nm"),  # its torque limit [Nm]
 )
-TG_ACCEL, FF_M, FF_C, FF_FC, LD_MM, LD_TAU, ID_ON, ID_PRIOR, TG_PREVIEW, TG_PREVIEW_ACCEL, TG_ZOH, TG_PLAN = (
+# fmt: off
+(
+    TG_ACCEL, FF_M, FF_C, FF_FC, LD_MM, LD_TAU, ID_ON, ID_PRIOR,
+    TG_PREVIEW, TG_PREVIEW_ACCEL, TG_ZOH, TG_PLAN, ID_FC_ON,
+) = (
     PARAMS.block(
         "two_dof",  # 2-DOF feed-forward from the nominal model (0 = off)
         ("TG_ACCEL", "trajectory_accel_mm_s2"),  # acceleration limit of the tracked trajectory [mm/s^2]
@@ -179,8 +183,10 @@ TG_ACCEL, FF_M, FF_C, FF_FC, LD_MM, LD_TAU, ID_ON, ID_PRIOR, TG_PREVIEW, TG_PREV
         ("TG_PREVIEW_ACCEL", "trajectory_preview_accel_mm_s2"),  # ... floor of its braking onto it (0 = TG_ACCEL)
         ("TG_ZOH", "trajectory_zoh"),  # 1.0 = the trajectory moves as the plant under a held torque (trapezoid)
         ("TG_PLAN", "trajectory_brake_plan"),  # 1.0 = braking onto a stopped look-ahead decided once per move
+        ("ID_FC_ON", "identify_coulomb"),  # 1.0 = the Coulomb level from the estimate too (0 = the nominal one)
     )
 )
+# fmt: on
 DD_ON, DD_STEP, DD_RATIO, DD_REST_MM, DD_REST_PERIODS, DD_KP, DD_P, DD_TAU, DD_DEADBAND = PARAMS.block(
     "delay_fallback",  # detect a one-period computation delay and fall back to a delay-safe loop (0 = off)
     ("DD_ON", "delay_fallback"),  # 1.0 = on

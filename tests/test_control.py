@@ -302,6 +302,33 @@ def test_online_identification_finds_the_inertia_of_a_two_mass_axis(scale):
     assert 0.03 <= tr.final_state[L.ID_FC] <= 0.07  # the 2SEP Coulomb level 0.05 plus the bearings' 0.005
 
 
+def test_without_identify_coulomb_the_feed_forward_keeps_the_nominal_coulomb_level():
+    """identify_coulomb=False: the identified inertia still feeds forward, the Coulomb term is
+    the nominal one.  Along a 3.8 mm move on a plant with 1.3× friction, one period from the
+    same state differs from the identifying controller's by exactly (Fc_id − Fc_nom)·tanh(w)."""
+    spec = {"controller": "p-pi-ag-2dof", "identify_inertia": True}
+    ctrl = pe.make_controller(spec)
+    fr = pe.make_friction("2sep").scaled(force_scale=1.3, stiffness_scale=1.3)
+    tr = pe.simulate(pe.settling_move(3.807, start_mm=100.0, hold_s=0.05), ctrl, friction=fr)
+    both, inertia_only = ctrl.bind(), pe.make_controller({**spec, "identify_coulomb": False}).bind()
+    xr = tr.x_ref_mm
+    ahead = xr[np.minimum(np.arange(xr.size) + ctrl.trajectory_preview_periods, xr.size - 1)]
+    checked = 0
+    for k, (a, xm, vm, b) in enumerate(zip(xr, tr.x_meas_mm, tr.data[:, 3], ahead, strict=True)):
+        inertia_only.state[:] = both.state
+        w = both.state[L.TG_W]  # the trajectory's velocity this period (trajectory_step advances it after)
+        u_both = both.step(a, xm, vm, 0.0, b)
+        u_inertia = inertia_only.step(a, xm, vm, 0.0, b)
+        assert inertia_only.state[L.ID_J] == both.state[L.ID_J]  # the same estimate; only its use differs
+        fc_id = both.state[L.ID_FC]
+        if k > 0 and abs(u_both) < 1.8 and abs(u_inertia) < 1.8:
+            expected = (fc_id - ctrl.ff_coulomb_nm) * np.tanh(w)
+            assert u_both - u_inertia == pytest.approx(expected, abs=1e-12)
+            checked += abs(expected) > 1e-3
+    assert checked > 20  # periods where the identified Coulomb level made a difference
+    assert ctrl.identify_coulomb  # on by default: the controllers as they were
+
+
 @pytest.mark.parametrize(
     "spec",
     [
