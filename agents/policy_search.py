@@ -55,6 +55,7 @@ class Recipe(NamedTuple):
     """What a search runs: the structure's options and the search's size."""
 
     identify: bool = True  # search the online identification's prior weight (else: identification off)
+    coulomb: bool = False  # the feed-forward takes the identified Coulomb level too (else: the inertia only)
     preview_brake: bool = True  # search the braking share onto the look-ahead
     brake_plan: bool = True  # that braking decided once per move (needs preview_brake)
     deadband: bool = True  # search the delay-safe loop's FFFO deadband
@@ -146,11 +147,12 @@ def cma_minimise(
     return best
 
 
-def controller(d: dict[str, float], zoh: bool = False, brake_plan: bool = False) -> PPIAG2DOFIDDD:
+def controller(d: dict[str, float], zoh: bool = False, brake_plan: bool = False, coulomb: bool = True) -> PPIAG2DOFIDDD:
     """The structure at one point of the search space (without ``identify_prior_samples``
     in it: no online identification; with ``preview_share``: the braking floor onto the
     look-ahead as that share; ``zoh``: the sampled-exact trajectory, ``trajectory_zoh``;
-    ``brake_plan``: that braking decided once per move, ``trajectory_brake_plan``)."""
+    ``brake_plan``: that braking decided once per move, ``trajectory_brake_plan``; ``coulomb``
+    off: the identification feeds forward its inertia only, ``identify_coulomb``)."""
     rest = {k: v for k, v in d.items() if k not in ("share", "look_ahead", "preview_share")}
     rest.setdefault("delay_safe_fffo_deadband_mm", 0.0)  # without the deadband: the loop as searched before it
     if zoh:
@@ -164,6 +166,7 @@ def controller(d: dict[str, float], zoh: bool = False, brake_plan: bool = False)
         trajectory_accel_mm_s2=two_dof_accel(share=d["share"]),
         trajectory_preview_periods=int(round(d["look_ahead"])),
         identify_inertia="identify_prior_samples" in d,
+        identify_coulomb=coulomb,
         **rest,
     )
 
@@ -339,7 +342,7 @@ def _search(seed: int, recipe: Recipe, evaluator: Evaluator) -> dict[str, Any]:
     space = space + [PREVIEW_BRAKE] if recipe.preview_brake else space
     space = space + [DEADBAND] if recipe.deadband else space
     start = {name: START[name] for name, *_ in space}
-    make = functools.partial(controller, zoh=recipe.zoh, brake_plan=recipe.brake_plan)
+    make = functools.partial(controller, zoh=recipe.zoh, brake_plan=recipe.brake_plan, coulomb=recipe.coulomb)
     score, baselines = scorer(training, recipe.draws, recipe.behind_per_ms, recipe.hinge, evaluator)
     for name in [n for n in ("p-pi-fffo", "p-pi-ag-2dof-la", "p-pi-ag-2dof-id-dd") if n in baselines]:
         print(f"{name:20s} {row(baselines[name])}  cost {score(baselines[name]):.1f}", flush=True)

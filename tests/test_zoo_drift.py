@@ -182,5 +182,5 @@ def test_shipped_search_command_still_reproduces_the_searched_controller(model_d
     assert args.command == "search" and args.seeds == [cfg["recipe_seed"]]
     recipe = SHIPPED._replace(generations=args.generations, population=args.population)
     assert {k: cfg[k] for k in recipe._fields} == recipe._asdict()
-    made = controller(cfg["parameters"], zoh=recipe.zoh, brake_plan=recipe.brake_plan)
+    made = controller(cfg["parameters"], zoh=recipe.zoh, brake_plan=recipe.brake_plan, coulomb=recipe.coulomb)
     assert made == make_controller(cfg["controller"])
