@@ -4,9 +4,9 @@ compensator").
 
 The policy is P-PI-AG-2DOF-ID-DD with a trajectory look-ahead, feeding forward the identified
 inertia with the nominal Coulomb level (``Recipe.coulomb`` off, the shipped recipe): up to
-fifteen parameters (:data:`SPACE`, :data:`PREVIEW_BRAKE`, :data:`DEADBAND`), squashed into ranges around the
-defaults and started at the combination of the two baselines P-PI-AG-2DOF-LA and
-P-PI-AG-2DOF-ID-DD (:data:`START`).  Each candidate runs the benchmark's suites on training
+fifteen parameters (:data:`SPACE`, :data:`PREVIEW_BRAKE`, :data:`DEADBAND`), squashed into
+ranges around the defaults and started at the combination of the two baselines
+P-PI-AG-2DOF-LA and P-PI-AG-2DOF-ID-DD (:data:`START`).  Each candidate runs the benchmark's suites on training
 draws (:data:`DRAWS`; never the benchmark's seed 0) and is scored by :func:`cost`, the parts of
 issue 22's bar for a learned compensator as penalties.  The result is a controller (its
 ``to_dict``), which a run folder stores in ``config.json`` with ``"kind": "controller"``;

@@ -172,6 +172,8 @@ def simulate_batch(
     nb = len(references)
     if nb == 0:
         raise ValueError("simulate_batch: references is empty; pass at least one Reference")
+    if noise_keys is not None and len(noise_keys) != nb:
+        raise ValueError(f"noise_keys has {len(noise_keys)} entries for {nb} references")
 
     def per(x: Any) -> list[Any]:
         if isinstance(x, list):
@@ -189,8 +191,6 @@ def simulate_batch(
         states[b], params[b] = prepare(ref, ctrl[b], ax[b], fr[b], se[b])
         x_ref[b, : ref.n_steps] = ref.x_ref_mm
         x_ref[b, ref.n_steps :] = ref.x_ref_mm[-1]
-    if noise_keys is not None and len(noise_keys) != nb:
-        raise ValueError(f"noise_keys has {len(noise_keys)} entries for {nb} references")
     noise = batch_noise(params, [r.n_steps for r in references], seed, noise_keys)
     residual = np.zeros((nb, n_max))
     if residuals_nm is not None:
