@@ -34,6 +34,17 @@ def positive_int(text: str) -> int:
     return int(f)
 
 
+def margin_um(text: str) -> float:
+    """--margin-um: a number of µm in [0, 10] (the band)."""
+    try:
+        f = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not 0.0 <= f <= 10.0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be from 0 to 10 µm (the band)")
+    return f
+
+
 def thread_count(text: str) -> int:
     """--threads: a whole number of torch threads in [1, 1024]."""
     n = positive_int(text)
@@ -180,7 +191,7 @@ def cmd_search(args: argparse.Namespace) -> int:
     from .policy_search import SHIPPED, search, write_run
     from .seeds import seed_rows, seed_table
 
-    recipe = SHIPPED._replace(generations=args.generations, population=args.population)
+    recipe = SHIPPED._replace(generations=args.generations, population=args.population, margin_mm=args.margin_um * 1e-3)
     runs = []
     for seed in args.seeds:
         out = args.out / f"search-seed{seed}"
@@ -363,6 +374,11 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument(
         "--population", type=positive_int, default=SHIPPED.population,
         help=f"candidates per generation, at least 4 (default {SHIPPED.population})",
+    )  # fmt: skip
+    r.add_argument(
+        "--margin-um", type=margin_um, default=SHIPPED.margin_mm * 1e3, metavar="UM",
+        help="charge the bar's hard figures (largest overrun and motion before the start, p90 overshoot) "
+        f" from UM µm inside their limits, 0-10 (default {SHIPPED.margin_mm * 1e3:g}, the shipped recipe)",
     )  # fmt: skip
     r.add_argument(
         "--table-suites", type=parse_suites, default=["settle", "robust", "duty", "paper"],

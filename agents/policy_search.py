@@ -28,6 +28,7 @@ import numpy as np
 
 from presliding_env.benchmark import evaluate, summarize
 from presliding_env.control import PPIAG2DOFIDDD, two_dof_accel
+from presliding_env.metrics import BAND_MM
 
 SUITES = ("settle", "duty", "robust", "paper")
 TIMES = ("median_settling_time_s", "p90_settling_time_s")
@@ -67,6 +68,7 @@ class Recipe(NamedTuple):
     population: int = 12
     behind_per_ms: float = BEHIND_PER_MS
     hinge: bool = False  # count time only where it is slower than the best 2-DOF baseline's
+    margin_mm: float = 0.0  # charge the bar's hard figures from this far inside their limits (0: at them)
 
 
 SHIPPED = Recipe()  # the recipe of the shipped `search-la-dd` (``python -m agents search``'s defaults)
@@ -266,16 +268,19 @@ def cost(
     draws: str = "wide",
     behind_per_ms: float = BEHIND_PER_MS,
     hinge: bool = False,
+    margin_mm: float = 0.0,
 ) -> float:
     """Per suite: median + p90/2 [ms] ("never" counts as 600 ms), the stops that never settle
     (100 each for ``wide``, 2000 per unit of unsettled share for ``pair``), the rule breaks (100
     or 30 each), ``behind_per_ms`` per ms by which the median or p90 is slower than the best 2-DOF
     baseline's on the same draws, and penalties for median / p90 overshoot above the
     P-PI-FFFO's own + 1 µm there; ``hinge``: the median + p90/2 term counts only what is slower
-    than the best 2-DOF baseline's."""
+    than the best 2-DOF baseline's.  ``margin_mm`` > 0 adds :func:`margin_cost`."""
     per_unsettled, per_break = DRAWS[draws].per_unsettled, DRAWS[draws].per_break
     j = 0.0
     for s, r in summ.items():
+        if margin_mm > 0.0:
+            j += margin_cost(r, fffo[s], margin_mm, per_break)
         floor = {q: min(best[s][q], 0.6) if hinge else 0.0 for q in TIMES}
         j += 1e3 * max(0.0, min(r["median_settling_time_s"], 0.6) - floor["median_settling_time_s"])
         j += 0.5e3 * max(0.0, min(r["p90_settling_time_s"], 0.6) - floor["p90_settling_time_s"])
@@ -288,19 +293,35 @@ def cost(
     return j
 
 
+def margin_cost(r: dict, fffo: dict, margin_mm: float, per_break: float) -> float:
+    """The bar's hard figures of one suite's summary ``r`` charged from ``margin_mm`` inside
+    their limits, ``per_break`` per band (10 µm) beyond that point: the largest overrun and
+    the largest motion before the start (limits: the band, rules 2 and 1), and the p90
+    overshoot (limit: the P-PI-FFFO's own + 1 µm; the median's limit, a few µm, is smaller than
+    a useful margin).  A search that meets the bar on its training draws only at the edge of a
+    limit breaks it on other draws; this makes it keep a margin there."""
+    figures = (
+        (r["max_overrun_mm"], BAND_MM),
+        (r["max_motion_before_start_mm"], BAND_MM),
+        (r["p90_overshoot_mm"], fffo["p90_overshoot_mm"] + 1e-3),
+    )
+    return per_break / BAND_MM * sum(max(0.0, x - (limit - margin_mm)) for x, limit in figures)
+
+
 def scorer(
     on: dict[str, list[tuple[int, str]]],
     draws: str,
     behind_per_ms: float = BEHIND_PER_MS,
     hinge: bool = False,
     evaluator: Evaluator | None = None,
+    margin_mm: float = 0.0,
 ) -> tuple[Callable[[dict], float], dict[str, dict[str, dict]]]:
     """The cost on these draws (against the P-PI-FFFO and the best 2-DOF baselines on them)
     as a function of a candidate's summaries, and the baselines' summaries by name."""
     names = ("p-pi-fffo", *TWO_DOF)
     rows = dict(zip(names, (evaluator or Evaluator()).many(list(names), on), strict=True))
     fffo, bar = rows["p-pi-fffo"], best_2dof([rows[n] for n in TWO_DOF])
-    return (lambda summ: cost(summ, fffo, bar, draws, behind_per_ms, hinge)), rows
+    return (lambda summ: cost(summ, fffo, bar, draws, behind_per_ms, hinge, margin_mm)), rows
 
 
 def row(summ: dict[str, dict]) -> str:
@@ -318,6 +339,8 @@ def check_recipe(recipe: Recipe) -> None:
         raise ValueError(f"draws={recipe.draws!r} is unknown; choose one of {', '.join(map(repr, sorted(DRAWS)))}")
     if recipe.brake_plan and not recipe.preview_brake:
         raise ValueError("brake_plan chooses between the full rate and the searched gentle one: it needs preview_brake")
+    if not isinstance(recipe.margin_mm, (int, float)) or not 0.0 <= recipe.margin_mm <= BAND_MM:
+        raise ValueError(f"margin_mm={recipe.margin_mm!r} must be from 0 to the band, {BAND_MM} mm")
     for name, low in (("generations", 1), ("population", 4), ("validate", 0)):  # cmaes: population >= 4
         value = getattr(recipe, name)
         if not isinstance(value, int) or not low <= value <= 10_000:
@@ -344,7 +367,7 @@ def _search(seed: int, recipe: Recipe, evaluator: Evaluator) -> dict[str, Any]:
     space = space + [DEADBAND] if recipe.deadband else space
     start = {name: START[name] for name, *_ in space}
     make = functools.partial(controller, zoh=recipe.zoh, brake_plan=recipe.brake_plan, coulomb=recipe.coulomb)
-    score, baselines = scorer(training, recipe.draws, recipe.behind_per_ms, recipe.hinge, evaluator)
+    score, baselines = scorer(training, recipe.draws, recipe.behind_per_ms, recipe.hinge, evaluator, recipe.margin_mm)
     for name in [n for n in ("p-pi-fffo", "p-pi-ag-2dof-la", "p-pi-ag-2dof-id-dd") if n in baselines]:
         print(f"{name:20s} {row(baselines[name])}  cost {score(baselines[name]):.1f}", flush=True)
     start_summ = evaluator.many([make(start)], training)[0]
@@ -391,7 +414,7 @@ def select_on_validation(
         return []
     t0 = time.time()
     evaluator = evaluator or Evaluator()
-    score, _ = scorer(validation, recipe.draws, recipe.behind_per_ms, recipe.hinge, evaluator)
+    score, _ = scorer(validation, recipe.draws, recipe.behind_per_ms, recipe.hinge, evaluator, recipe.margin_mm)
     entries = sorted(archive, key=lambda e: e[0])[:k]
     out = []
     for entry, summ in zip(entries, evaluator.many([make(e[1]) for e in entries], validation), strict=True):

@@ -118,6 +118,9 @@ def test_cli_help_bad_argument_missing_model(capsys):
         with pytest.raises(SystemExit) as exit_:
             main([cmd, "--help"])
         assert exit_.value.code == 0 and "usage" in capsys.readouterr().out
+    with pytest.raises(SystemExit) as exit_:
+        main(["search", "--margin-um", "12"])
+    assert exit_.value.code == 2 and "must be from 0 to 10 µm" in capsys.readouterr().err
     r = _cli("--help")  # and once as the command a user types
     assert r.returncode == 0 and "usage" in r.stdout
     r = _cli("train", "--algo", "dqn")

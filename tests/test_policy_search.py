@@ -39,6 +39,25 @@ def test_cost_charges_each_part_of_the_bar():
     assert ps.cost({"settle": _summary(median=0.004)}, fffo, best, "wide", hinge=True) == 0.0  # below the bar
 
 
+def test_the_margin_charges_the_hard_figures_from_inside_their_limits():
+    fffo = {"settle": _summary(ov=0.002, ov90=0.01)}
+    best = {"settle": {"median_settling_time_s": 0.005, "p90_settling_time_s": 0.01}}
+
+    def j(margin_mm=0.005, overrun=0.0, before=0.0, **kw):
+        r = {**_summary(**kw), "max_overrun_mm": overrun, "max_motion_before_start_mm": before}
+        return ps.cost({"settle": r}, fffo, best, "wide", margin_mm=margin_mm)
+
+    base = j()
+    assert base == pytest.approx(10.0)  # nothing within 5 µm of a limit: as without the margin
+    assert j(overrun=0.005) == pytest.approx(base)  # at the margin's edge
+    assert j(overrun=0.0075) - base == pytest.approx(100.0 * 0.25)  # a quarter of the band in
+    assert j(before=0.012, breaks=1) - base == pytest.approx(100.0 + 100.0 * 0.7)  # the break and the figure
+    assert j(ov90=0.011) - base == pytest.approx(100.0 * 0.5)  # at the P-PI-FFFO's p90 overshoot + 1 µm
+    assert j(margin_mm=0.0, overrun=0.009) == pytest.approx(base)  # off: only the break counts
+    with pytest.raises(ValueError, match="margin_mm=0.02 must be from 0 to the band"):
+        ps.check_recipe(ps.SHIPPED._replace(margin_mm=0.02))
+
+
 def test_encode_decode_round_trip_and_the_ranges():
     space = ps.SPACE + [ps.PREVIEW_BRAKE, ps.DEADBAND]
     z = [(-1.0) ** i * 0.4 * i for i in range(len(space))]
