@@ -6,11 +6,13 @@ The policy is P-PI-AG-2DOF-ID-DD with a trajectory look-ahead, feeding forward t
 inertia with the nominal Coulomb level (``Recipe.coulomb`` off, the shipped recipe): up to
 fifteen parameters (:data:`SPACE`, :data:`PREVIEW_BRAKE`, :data:`DEADBAND`), squashed into
 ranges around the defaults and started at the combination of the two baselines
-P-PI-AG-2DOF-LA and P-PI-AG-2DOF-ID-DD (:data:`START`).  Each candidate runs the benchmark's suites on training
-draws (:data:`DRAWS`; never the benchmark's seed 0) and is scored by :func:`cost`, the parts of
-issue 22's bar for a learned compensator as penalties.  The result is a controller (its
-``to_dict``), which a run folder stores in ``config.json`` with ``"kind": "controller"``;
-:func:`agents.model_io.load_agent` loads it, and ``python -m agents ship`` puts it in the zoo.
+P-PI-AG-2DOF-LA and P-PI-AG-2DOF-ID-DD (:data:`START`).  Each candidate runs the benchmark's
+suites on training draws (:data:`DRAWS`; never the benchmark's seed 0) and is scored by
+:func:`cost`, the parts of issue 22's bar for a learned compensator as penalties
+(``Recipe.margin_mm`` > 0: the rule figures and the p90 overshoot charged from inside their
+limits, :func:`margin_cost`).  The result is a controller (its ``to_dict``), which a run folder
+stores in ``config.json`` with ``"kind": "controller"``; :func:`agents.model_io.load_agent`
+loads it, and ``python -m agents ship`` puts it in the zoo.
 Needs the ``limit`` extra (cmaes).
 """
 
