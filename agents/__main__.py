@@ -191,7 +191,9 @@ def cmd_search(args: argparse.Namespace) -> int:
     from .policy_search import SHIPPED, search, write_run
     from .seeds import seed_rows, seed_table
 
-    recipe = SHIPPED._replace(generations=args.generations, population=args.population, margin_mm=args.margin_um * 1e-3)
+    recipe = SHIPPED._replace(
+        generations=args.generations, population=args.population, margin_mm=args.margin_um * 1e-3, draws=args.draws
+    )
     runs = []
     for seed in args.seeds:
         out = args.out / f"search-seed{seed}"
@@ -351,7 +353,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_ray_args(u)
     u.set_defaults(func=cmd_tune)
 
-    from .policy_search import SHIPPED
+    from .policy_search import DRAWS, SHIPPED
 
     r = sub.add_parser(
         "search",
@@ -374,6 +376,11 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument(
         "--population", type=positive_int, default=SHIPPED.population,
         help=f"candidates per generation, at least 4 (default {SHIPPED.population})",
+    )  # fmt: skip
+    r.add_argument(
+        "--draws", choices=sorted(DRAWS), default=SHIPPED.draws,
+        help=f"training draws per candidate (agents.policy_search.DRAWS; default {SHIPPED.draws}, the shipped recipe; "
+        "wider: one more duty and robust seed)",
     )  # fmt: skip
     r.add_argument(
         "--margin-um", type=margin_um, default=SHIPPED.margin_mm * 1e3, metavar="UM",

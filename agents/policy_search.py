@@ -199,6 +199,11 @@ DRAWS = {
         "settle": [(0, "full")], "duty": [(0, "reduced"), (1, "reduced"), (2, "reduced")],
         "robust": [(0, "reduced"), (1, "reduced")], "paper": [(0, "reduced")],
     }, 100.0, 100.0),
+    # "wider": one more `duty` and `robust` seed than "wide" (more mismatched plants to generalise from)
+    "wider": Draws(1100, 4, {
+        "settle": [(0, "full")], "duty": [(0, "reduced"), (1, "reduced"), (2, "reduced"), (3, "reduced")],
+        "robust": [(0, "reduced"), (1, "reduced"), (2, "reduced")], "paper": [(0, "reduced")],
+    }, 100.0, 100.0),
 }  # fmt: skip
 VALIDATION_OFFSET = 200  # validation: the same draws on seeds this much higher (1300+ for wide, 1200+ for pair)
 

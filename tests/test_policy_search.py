@@ -58,6 +58,21 @@ def test_the_margin_charges_the_hard_figures_from_inside_their_limits():
         ps.check_recipe(ps.SHIPPED._replace(margin_mm=0.02))
 
 
+@pytest.mark.parametrize("draws", sorted(ps.DRAWS))
+def test_training_and_validation_draws_never_touch_the_benchmark_or_the_held_out_draws(draws):
+    """Each recipe seed's training and validation seeds are its own (no two recipe seeds of 0-4
+    share one), and none is the benchmark's seed 0 or a held-out draw the recipes are chosen on."""
+    seen: set[int] = set()
+    for k in range(5):
+        own = {sd for off in (0, ps.VALIDATION_OFFSET) for pairs in ps.training_draws(draws, k, off).values()
+               for sd, _ in pairs}  # fmt: skip
+        assert not own & seen and not own & {0, 1020, 1021}
+        seen |= own
+    wider, wide = ps.training_draws("wider", 0), ps.training_draws("wide", 0)
+    if draws == "wider":  # one more `duty` and `robust` seed than the shipped draws
+        assert [len(wider[s]) - len(wide[s]) for s in ps.SUITES] == [0, 1, 1, 0]
+
+
 def test_encode_decode_round_trip_and_the_ranges():
     space = ps.SPACE + [ps.PREVIEW_BRAKE, ps.DEADBAND]
     z = [(-1.0) ** i * 0.4 * i for i in range(len(space))]

@@ -180,7 +180,9 @@ def test_shipped_search_command_still_reproduces_the_searched_controller(model_d
     line = (model_dir / "train_command.txt").read_text().splitlines()[0]
     args = build_parser().parse_args(shlex.split(line)[3:])
     assert args.command == "search" and args.seeds == [cfg["recipe_seed"]]
-    recipe = SHIPPED._replace(generations=args.generations, population=args.population, margin_mm=args.margin_um * 1e-3)
+    recipe = SHIPPED._replace(
+        generations=args.generations, population=args.population, margin_mm=args.margin_um * 1e-3, draws=args.draws
+    )
     # a field the recipe gained after the search ran is at its default there (the default adds nothing)
     assert {k: cfg.get(k, type(recipe)._field_defaults[k]) for k in recipe._fields} == recipe._asdict()
     made = controller(cfg["parameters"], zoh=recipe.zoh, brake_plan=recipe.brake_plan, coulomb=recipe.coulomb)
