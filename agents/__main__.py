@@ -35,13 +35,15 @@ def positive_int(text: str) -> int:
 
 
 def margin_um(text: str) -> float:
-    """--margin-um: a number of µm in [0, 10] (the band)."""
+    """--margin-um: a number of µm from 0 to the settling band."""
+    from presliding_env.metrics import BAND_MM
+
     try:
         f = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not 0.0 <= f <= 10.0:
-        raise argparse.ArgumentTypeError(f"{text!r} must be from 0 to 10 µm (the band)")
+    if not 0.0 <= f <= BAND_MM * 1e3:
+        raise argparse.ArgumentTypeError(f"{text!r} must be from 0 to {BAND_MM * 1e3:g} µm (the band)")
     return f
 
 
@@ -385,7 +387,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument(
         "--margin-um", type=margin_um, default=SHIPPED.margin_mm * 1e3, metavar="UM",
         help="charge the bar's hard figures (largest overrun and motion before the start, p90 overshoot) "
-        f" from UM µm inside their limits, 0-10 (default {SHIPPED.margin_mm * 1e3:g}, the shipped recipe)",
+        f"from UM µm inside their limits, 0 to the band (default {SHIPPED.margin_mm * 1e3:g}, the shipped recipe)",
     )  # fmt: skip
     r.add_argument(
         "--table-suites", type=parse_suites, default=["settle", "robust", "duty", "paper"],

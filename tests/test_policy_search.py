@@ -68,8 +68,8 @@ def test_training_and_validation_draws_never_touch_the_benchmark_or_the_held_out
                for sd, _ in pairs}  # fmt: skip
         assert not own & seen and not own & {0, 1020, 1021}
         seen |= own
-    wider, wide = ps.training_draws("wider", 0), ps.training_draws("wide", 0)
     if draws == "wider":  # one more `duty` and `robust` seed than the shipped draws
+        wider, wide = ps.training_draws("wider", 0), ps.training_draws("wide", 0)
         assert [len(wider[s]) - len(wide[s]) for s in ps.SUITES] == [0, 1, 1, 0]
 
 
