@@ -194,7 +194,8 @@ def cmd_search(args: argparse.Namespace) -> int:
     from .seeds import seed_rows, seed_table
 
     recipe = SHIPPED._replace(
-        generations=args.generations, population=args.population, margin_mm=args.margin_um * 1e-3, draws=args.draws
+        generations=args.generations, population=args.population, margin_mm=args.margin_um * 1e-3, draws=args.draws,
+        guard=args.guard,
     )
     runs = []
     for seed in args.seeds:
@@ -388,6 +389,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--margin-um", type=margin_um, default=SHIPPED.margin_mm * 1e3, metavar="UM",
         help="charge the bar's hard figures (largest overrun and motion before the start, p90 overshoot) "
         f"from UM µm inside their limits, 0 to the band (default {SHIPPED.margin_mm * 1e3:g}, the shipped recipe)",
+    )  # fmt: skip
+    r.add_argument(
+        "--guard", action=argparse.BooleanOptionalAction, default=SHIPPED.guard,
+        help="search the braking guard's trip too (brake_guard_share: while the reference moves, an axis that needs "
+        f"more than that share of the torque limit to stop at the stopped look-ahead point brakes as it needs; "
+        f"default {'on' if SHIPPED.guard else 'off'}, the shipped recipe)",
     )  # fmt: skip
     r.add_argument(
         "--table-suites", type=parse_suites, default=["settle", "robust", "duty", "paper"],

@@ -46,11 +46,12 @@ SPACE = [  # name, low, high, log scale
 ]  # fmt: skip
 PREVIEW_BRAKE = ("preview_share", 0.1, 0.6, False)  # the braking share onto the look-ahead
 DEADBAND = ("delay_safe_fffo_deadband_mm", 0.001, 0.015, True)  # the delay-safe loop's FFFO deadband
+GUARD = ("brake_guard_share", 0.4, 1.0, False)  # the braking guard's trip, a share of the torque limit
 START = {
     "share": 0.6, "look_ahead": 40.0, "landing_offset_mm": 0.009, "landing_tau_s": 0.01, "approach_kv": 0.0175,
     "approach_c": 400.0, "approach_limit_nm": 0.2, "kp": 0.01, "p": 100.0, "delay_safe_kp": 0.006,
     "delay_safe_p": 50.0, "delay_safe_residual_filter_s": 0.05, "identify_prior_samples": 1.0, "preview_share": 0.3,
-    "delay_safe_fffo_deadband_mm": 0.006,
+    "delay_safe_fffo_deadband_mm": 0.006, "brake_guard_share": 0.7,
 }  # fmt: skip
 BEHIND_PER_MS = 60.0  # cost per ms by which a median or p90 is slower than the best 2-DOF baseline's
 
@@ -71,6 +72,7 @@ class Recipe(NamedTuple):
     behind_per_ms: float = BEHIND_PER_MS
     hinge: bool = False  # count time only where it is slower than the best 2-DOF baseline's
     margin_mm: float = 0.0  # charge the bar's hard figures from this far inside their limits (0: at them)
+    guard: bool = False  # search the braking guard's trip (brake_guard_share; needs brake_plan)
 
 
 SHIPPED = Recipe()  # the recipe of the shipped `search-la-dd` (``python -m agents search``'s defaults)
@@ -346,6 +348,8 @@ def check_recipe(recipe: Recipe) -> None:
         raise ValueError(f"draws={recipe.draws!r} is unknown; choose one of {', '.join(map(repr, sorted(DRAWS)))}")
     if recipe.brake_plan and not recipe.preview_brake:
         raise ValueError("brake_plan chooses between the full rate and the searched gentle one: it needs preview_brake")
+    if recipe.guard and not recipe.brake_plan:
+        raise ValueError("guard acts once the look-ahead point has stopped, which brake_plan tracks: it needs brake_plan")
     if not isinstance(recipe.margin_mm, (int, float)) or not 0.0 <= recipe.margin_mm <= BAND_MM:
         raise ValueError(f"margin_mm={recipe.margin_mm!r} must be from 0 to the band, {BAND_MM} mm")
     for name, low in (("generations", 1), ("population", 4), ("validate", 0)):  # cmaes: population >= 4
@@ -372,6 +376,7 @@ def _search(seed: int, recipe: Recipe, evaluator: Evaluator) -> dict[str, Any]:
     space = SPACE if recipe.identify else [x for x in SPACE if x[0] != "identify_prior_samples"]
     space = space + [PREVIEW_BRAKE] if recipe.preview_brake else space
     space = space + [DEADBAND] if recipe.deadband else space
+    space = space + [GUARD] if recipe.guard else space
     start = {name: START[name] for name, *_ in space}
     make = functools.partial(controller, zoh=recipe.zoh, brake_plan=recipe.brake_plan, coulomb=recipe.coulomb)
     score, baselines = scorer(training, recipe.draws, recipe.behind_per_ms, recipe.hinge, evaluator, recipe.margin_mm)

@@ -309,13 +309,16 @@ def controller_step(s, p, x_ref: float, u_residual: float) -> float:
     two_dof = ctrl != L.CTRL_NONE and p[L.TG_ACCEL] > 0.0 and not safe
     w_ff = 0.0
     u_ff = 0.0
+    jm = p[L.FF_M]
+    ref_moving = False
     if two_dof:
-        jm, fc = p[L.FF_M], p[L.FF_FC]
+        fc = p[L.FF_FC]
         if p[L.ID_ON] != 0.0:
             identify_step(s, p)
             jm = s[L.ID_J]
             if p[L.ID_FC_ON] != 0.0:
                 fc = s[L.ID_FC]
+        ref_moving = x_ref != s[L.PV_PREV]  # rule 2 applies: the reference itself still moves
         x_ref, w_ff, a_ff = trajectory_step(s, p, x_ref)
         u_ff = jm * a_ff + p[L.FF_C] * w_ff + fc * detmath.tanh(w_ff)
     e = x_ref - s[L.X_MEAS]
@@ -350,6 +353,8 @@ def controller_step(s, p, x_ref: float, u_residual: float) -> float:
             u_base += min(lim, max(-lim, kv_ag * (p[L.AG_C] * e - s[L.V_MEAS])))
     s[L.U_BASE] = u_base
     u = u_base + u_residual
+    if two_dof and p[L.BG_SHARE] > 0.0 and ref_moving and s[L.PV_STILL] > 0.0:  # rule 2 applies; the goal is known
+        u = brake_guard(u, s[L.PV_AHEAD] - s[L.X_MEAS], s[L.V_MEAS], jm, p[L.BG_SHARE] * u_max, p[L.BG_MM])
     saturated = False
     if u > u_max:
         u = u_max
@@ -368,6 +373,19 @@ def controller_step(s, p, x_ref: float, u_residual: float) -> float:
         delay_arm(s, p, u, mode)
     s[L.X_REF_PREV] = x_ref
     return u
+
+
+@kernel
+def brake_guard(u: float, d: float, v: float, jm: float, u_trip: float, margin: float) -> float:
+    """Braking guard: an axis at velocity v toward a goal d ahead that needs more than u_trip of
+    braking torque (inertia jm, no help from friction counted) to stop within ``margin`` past
+    it gets at least the torque that does; otherwise u unchanged."""
+    if d * v <= 0.0 or abs(d) <= margin:
+        return u
+    u_need = jm * v * v / (2.0 * (abs(d) + margin))
+    if u_need <= u_trip:
+        return u
+    return min(u, -u_need) if v > 0.0 else max(u, u_need)
 
 
 @kernel
@@ -449,6 +467,16 @@ class Controller:
     )
     identify_prior_samples: float = param(1.0, "... the nominal model's weight, in samples", low=0, high=1e6)
     identify_coulomb: bool = param(True, "... the Coulomb level from the estimate too (off: the nominal one)")
+    brake_guard_share: float = param(
+        0.0, "2-DOF braking guard (needs trajectory_brake_plan): while the reference still moves and the look-ahead "
+        "point has stopped, an axis that needs more than this share of the torque limit (at the feed-forward's "
+        "inertia, no help from friction counted) to stop there brakes with at least what it needs (0: off)",
+        low=0, high=1,
+    )  # fmt: skip
+    brake_guard_margin_mm: float = param(
+        0.005, "... what it needs to stop within this past the look-ahead point; it lets go inside it", "mm",
+        low=0, high=1,
+    )  # fmt: skip
     trajectory_preview_periods: int = param(
         0, "2-DOF: while the reference moves, the trajectory chases it this many periods ahead (0: off)",
         low=0, high=1000,
@@ -517,6 +545,11 @@ class Controller:
                 f"{type(self).__name__}.trajectory_brake_plan=True needs the gentle braking onto the look-ahead "
                 f"it chooses between (trajectory_preview_accel_mm_s2 > 0); got "
                 f"trajectory_preview_accel_mm_s2={self.trajectory_preview_accel_mm_s2!r}"
+            )
+        if self.brake_guard_share > 0.0 and not self.trajectory_brake_plan:
+            raise ValueError(
+                f"{type(self).__name__}.brake_guard_share={self.brake_guard_share!r} needs trajectory_brake_plan=True "
+                "(the guard acts once the look-ahead point has stopped, which the plan tracks)"
             )
         if self.trajectory_zoh and self.trajectory_accel_mm_s2 <= 0.0:
             raise ValueError(

@@ -516,3 +516,49 @@ def test_the_sampled_exact_trajectory_is_what_the_nominal_plant_does(distance):
 def test_the_sampled_exact_trajectory_needs_the_2dof_trajectory():
     with pytest.raises(ValueError, match="trajectory_zoh=True needs the 2-DOF trajectory"):
         pe.make_controller({"controller": "p-pi", "trajectory_zoh": True})
+
+
+def test_the_braking_guard_in_closed_form():
+    """brake_guard: toward a goal d ahead at speed v, the braking torque to stop within the
+    margin past it is J·v²/(2(|d| + margin)); above the trip the command is at least that
+    braking, below it (or moving away, or inside the margin) it is left alone."""
+    from presliding_env.control import brake_guard
+
+    jm, margin = 3.1e-5, 0.005
+    need = jm * 200.0**2 / (2.0 * (1.0 + margin))  # 0.617 Nm
+    assert brake_guard(0.3, 1.0, 200.0, jm, 0.5, margin) == pytest.approx(-need, rel=1e-12)
+    assert brake_guard(-1.0, 1.0, 200.0, jm, 0.5, margin) == -1.0  # already braking harder
+    assert brake_guard(-0.3, -1.0, -200.0, jm, 0.5, margin) == pytest.approx(need, rel=1e-12)  # mirrored
+    assert brake_guard(0.3, 1.0, 200.0, jm, 0.7, margin) == 0.3  # below the trip
+    assert brake_guard(0.3, -1.0, 200.0, jm, 0.1, margin) == 0.3  # moving away from the goal (past it)
+    assert brake_guard(0.3, 0.004, 200.0, jm, 0.1, margin) == 0.3  # inside the margin: let go
+
+
+def test_the_braking_guard_keeps_rule_2_where_the_searched_controller_passes_its_target():
+    """On a training draw's `duty` cycle (seed 1502, a 2SEP plant with 0.7× friction, 1.2×
+    inertia, 32 µm backlash) the shipped searched controller passes its target by more than the
+    band on two stops while the reference still moves; with the braking guard tripping at 0.7 of
+    the torque limit it keeps rule 2 there and settles every stop.  On `settle` moves, whose
+    axis arrives after the reference has stopped, the guard changes no settling time."""
+    import dataclasses
+    import json
+    from pathlib import Path
+
+    from presliding_env.benchmark import evaluate, make_suite
+
+    spec = json.loads((Path(__file__).parents[1] / "agents" / "zoo" / "search-la-dd" / "config.json").read_text())
+    shipped = pe.make_controller(spec["controller"])
+    guarded = dataclasses.replace(shipped, brake_guard_share=0.7)
+    cycle = [sc for sc in make_suite("duty", 1502) if sc.name.startswith("duty/cycle23/")]
+    before, after = evaluate(shipped, cycle, [1502]), evaluate(guarded, cycle, [1502])
+    assert sum(not r["obeys_rules"] for r in before) == 2
+    assert all(r["obeys_rules"] and r["settled"] for r in after)
+    settle = make_suite("settle", 1502, "reduced")
+    assert [r["settling_time_s"] for r in evaluate(guarded, settle, [1502])] == [
+        r["settling_time_s"] for r in evaluate(shipped, settle, [1502])
+    ]
+
+
+def test_the_braking_guard_needs_the_braking_plan():
+    with pytest.raises(ValueError, match="brake_guard_share=0.7 needs trajectory_brake_plan=True"):
+        pe.make_controller({"controller": "p-pi-ag-2dof-la", "brake_guard_share": 0.7})
