@@ -194,7 +194,10 @@ def cmd_search(args: argparse.Namespace) -> int:
     from .seeds import seed_rows, seed_table
 
     recipe = SHIPPED._replace(
-        generations=args.generations, population=args.population, margin_mm=args.margin_um * 1e-3, draws=args.draws,
+        generations=args.generations,
+        population=args.population,
+        margin_mm=args.margin_um * 1e-3,
+        draws=args.draws,
         guard=args.guard,
     )
     runs = []

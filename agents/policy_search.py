@@ -349,7 +349,7 @@ def check_recipe(recipe: Recipe) -> None:
     if recipe.brake_plan and not recipe.preview_brake:
         raise ValueError("brake_plan chooses between the full rate and the searched gentle one: it needs preview_brake")
     if recipe.guard and not recipe.brake_plan:
-        raise ValueError("guard acts once the look-ahead point has stopped, which brake_plan tracks: it needs brake_plan")
+        raise ValueError("guard acts once the look-ahead point has stopped, which brake_plan tracks: needs brake_plan")
     if not isinstance(recipe.margin_mm, (int, float)) or not 0.0 <= recipe.margin_mm <= BAND_MM:
         raise ValueError(f"margin_mm={recipe.margin_mm!r} must be from 0 to the band, {BAND_MM} mm")
     for name, low in (("generations", 1), ("population", 4), ("validate", 0)):  # cmaes: population >= 4

@@ -184,7 +184,7 @@ CTRL, KP, KI, PGAIN, IGAIN, ANTIWINDUP, AG_KV, AG_C, AG_LIMIT = PARAMS.block(
         ("TG_ZOH", "trajectory_zoh"),  # 1.0 = the trajectory moves as the plant under a held torque (trapezoid)
         ("TG_PLAN", "trajectory_brake_plan"),  # 1.0 = braking onto a stopped look-ahead decided once per move
         ("ID_FC_ON", "identify_coulomb"),  # 1.0 = the Coulomb level from the estimate too (0 = the nominal one)
-        ("BG_SHARE", "brake_guard_share"),  # braking guard: brakes when stopping needs more than this share of the limit
+        ("BG_SHARE", "brake_guard_share"),  # braking guard: trips when stopping needs this share of the limit
         ("BG_MM", "brake_guard_margin_mm"),  # ... to stop within this past the stopped look-ahead point [mm]
     )
 )
