@@ -47,10 +47,13 @@ class AgentLoadError(ValueError):
 
 
 def package_versions() -> dict[str, str]:
+    """What a run was made with: Python, the packages that shape a run (cmaes: a policy search's
+    CMA-ES, whose numpy linear algebra rounds by CPU) and the CPU model."""
+    from presliding_env.fingerprint import cpu_model
     from presliding_env.fingerprint import package_versions as installed
 
-    names = ("presliding-env", "numpy", "numba", "gymnasium", "stable-baselines3", "sb3-contrib", "torch")
-    return {"python": platform.python_version(), **installed(names)}
+    names = ("presliding-env", "numpy", "numba", "gymnasium", "stable-baselines3", "sb3-contrib", "torch", "cmaes")
+    return {"python": platform.python_version(), **installed(names), "cpu": cpu_model()}
 
 
 def write_config(run_dir: Path, info: dict[str, Any]) -> None:

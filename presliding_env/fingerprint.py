@@ -49,7 +49,8 @@ def reference_digests(
     return out
 
 
-def _cpu_model() -> str:
+def cpu_model() -> str:
+    """The CPU's model name (/proc/cpuinfo; else what platform knows)."""
     try:
         with open("/proc/cpuinfo") as fh:
             for line in fh:
@@ -79,7 +80,7 @@ def machine_info() -> dict[str, Any]:
     import numba
 
     info: dict[str, Any] = {
-        "cpu": _cpu_model(),
+        "cpu": cpu_model(),
         "cpu_flags": _cpu_flags(),
         "machine": platform.machine(),
         "system": platform.system(),

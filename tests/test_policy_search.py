@@ -74,7 +74,7 @@ def test_training_and_validation_draws_never_touch_the_benchmark_or_the_held_out
 
 
 def test_encode_decode_round_trip_and_the_ranges():
-    space = ps.SPACE + [ps.PREVIEW_BRAKE, ps.DEADBAND]
+    space = ps.SPACE + [ps.PREVIEW_BRAKE, ps.DEADBAND, ps.GUARD]
     z = [(-1.0) ** i * 0.4 * i for i in range(len(space))]
     assert ps.encode(ps.decode(z, space), space) == pytest.approx(z, abs=1e-9)
     start = {name: ps.START[name] for name, *_ in space}  # a start at a range's end is pulled just inside
@@ -92,6 +92,9 @@ def test_the_start_point_is_the_two_baselines_combined():
     assert c.trajectory_preview_accel_mm_s2 < c.trajectory_accel_mm_s2  # the gentle braking share 0.3 of 0.6
     plain = ps.controller({name: ps.START[name] for name, *_ in ps.SPACE[:-1]})  # no identification, no deadband
     assert not plain.identify_inertia and plain.delay_safe_fffo_deadband_mm == 0.0
+    assert c.brake_guard_share == 0.0  # the guard off unless searched
+    guarded = ps.controller({name: ps.START[name] for name, *_ in space + [ps.GUARD]}, brake_plan=True)
+    assert guarded.brake_guard_share == 0.7 and guarded.brake_guard_margin_mm == 0.005
 
 
 def test_bad_recipes_are_refused():
@@ -99,6 +102,8 @@ def test_bad_recipes_are_refused():
         ps.check_recipe(ps.SHIPPED._replace(draws="nope"))
     with pytest.raises(ValueError, match="needs preview_brake"):
         ps.check_recipe(ps.SHIPPED._replace(preview_brake=False))
+    with pytest.raises(ValueError, match="guard acts once the look-ahead point has stopped.*needs brake_plan"):
+        ps.check_recipe(ps.SHIPPED._replace(guard=True, brake_plan=False))
     with pytest.raises(ValueError, match="generations=0"):
         ps.check_recipe(ps.SHIPPED._replace(generations=0))
     with pytest.raises(ValueError, match="population=3 must be a whole number from 4"):
@@ -134,7 +139,7 @@ def test_search_is_deterministic_and_records_what_it_found(searched):
     assert result["controller"]["controller"] == "p-pi-ag-2dof-id-dd"
     cfg = json.loads((out / "config.json").read_text())
     assert cfg["kind"] == "controller" and cfg["algo"] == "cma-es" and cfg["parameters"] == result["parameters"]
-    assert "versions" in cfg and "command" in cfg
+    assert "command" in cfg and cfg["versions"]["cmaes"] and cfg["versions"]["cpu"]  # what its CMA-ES rounds with
 
 
 def test_a_search_run_loads_and_benchmarks_like_an_agent(searched):
