@@ -9,6 +9,7 @@ import argparse
 import os
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 # numba's OpenMP workers (vector envs of >= 64 envs) must not spin between steps while the
 # learner computes on the same cores; set before numba loads its threading layer.
@@ -18,6 +19,9 @@ from baselines.cli_args import name_list, parse_seeds
 from presliding_env.benchmark import SUITES
 
 from .config import ALGOS, DEFAULT_ENV, MAX_STEPS, ConfigError, max_minutes
+
+if TYPE_CHECKING:
+    from .policy_search import Recipe
 
 parse_suites = name_list(SUITES, "suite(s)")
 parse_algos = name_list(ALGOS, "algo(s)")
@@ -187,19 +191,26 @@ def cmd_tune(args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_search(args: argparse.Namespace) -> int:
-    """CMA-ES policy search over the 2-DOF look-ahead / delay-test structure, one recipe seed after
-    the other, then the per-seed table on the benchmark with its IQM."""
-    from .policy_search import SHIPPED, search, write_run
-    from .seeds import seed_rows, seed_table
+def search_recipe(args: argparse.Namespace) -> Recipe:
+    """The policy_search.Recipe an ``agents search`` command line runs."""
+    from .policy_search import SHIPPED
 
-    recipe = SHIPPED._replace(
+    return SHIPPED._replace(
         generations=args.generations,
         population=args.population,
         margin_mm=args.margin_um * 1e-3,
         draws=args.draws,
         guard=args.guard,
     )
+
+
+def cmd_search(args: argparse.Namespace) -> int:
+    """CMA-ES policy search over the 2-DOF look-ahead / delay-test structure, one recipe seed after
+    the other, then the per-seed table on the benchmark with its IQM."""
+    from .policy_search import search, write_run
+    from .seeds import seed_rows, seed_table
+
+    recipe = search_recipe(args)
     runs = []
     for seed in args.seeds:
         out = args.out / f"search-seed{seed}"

@@ -121,6 +121,12 @@ def test_cli_help_bad_argument_missing_model(capsys):
     with pytest.raises(SystemExit) as exit_:
         main(["search", "--margin-um", "12"])
     assert exit_.value.code == 2 and "must be from 0 to 10 µm" in capsys.readouterr().err
+    from agents.__main__ import build_parser, search_recipe
+    from agents.policy_search import SHIPPED
+
+    recipe = search_recipe(build_parser().parse_args(["search", "--guard", "--margin-um", "5"]))
+    assert recipe.guard and recipe.margin_mm == pytest.approx(0.005)
+    assert search_recipe(build_parser().parse_args(["search"])) == SHIPPED  # the defaults
     r = _cli("--help")  # and once as the command a user types
     assert r.returncode == 0 and "usage" in r.stdout
     r = _cli("train", "--algo", "dqn")

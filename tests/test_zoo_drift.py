@@ -172,17 +172,15 @@ def test_shipped_search_command_still_reproduces_the_searched_controller(model_d
     and the parameters recorded there still make the controller shipped beside them."""
     import shlex
 
-    from agents.__main__ import build_parser
-    from agents.policy_search import SHIPPED, controller
+    from agents.__main__ import build_parser, search_recipe
+    from agents.policy_search import controller
     from presliding_env.control import make_controller
 
     cfg = json.loads((model_dir / "config.json").read_text())
     line = (model_dir / "train_command.txt").read_text().splitlines()[0]
     args = build_parser().parse_args(shlex.split(line)[3:])
     assert args.command == "search" and args.seeds == [cfg["recipe_seed"]]
-    recipe = SHIPPED._replace(
-        generations=args.generations, population=args.population, margin_mm=args.margin_um * 1e-3, draws=args.draws
-    )
+    recipe = search_recipe(args)
     # a field the recipe gained after the search ran is at its default there (the default adds nothing)
     assert {k: cfg.get(k, type(recipe)._field_defaults[k]) for k in recipe._fields} == recipe._asdict()
     made = controller(cfg["parameters"], zoh=recipe.zoh, brake_plan=recipe.brake_plan, coulomb=recipe.coulomb)
