@@ -144,7 +144,8 @@ PREVIEW_BRAKE_SHARE = 0.8  # braking onto the look-ahead: stop within this share
 @kernel
 def trajectory_step(s, p, x_ref: float):
     """2-DOF: advance the acceleration-limited trajectory that chases the reference; returns
-    its (position, velocity, acceleration) for this period.
+    its (position, velocity, acceleration) for this period and whether the reference itself
+    moved since the last period (False in a run's first period).
 
     The trajectory moves toward x_ref as fast as it can while still able to stop there at
     the acceleration limit A: in sampled form, from n decelerating periods, velocity
@@ -219,7 +220,7 @@ def trajectory_step(s, p, x_ref: float):
         r_new, w_new, a = zoh_advance(r, w, d, a_max, a_brake, p[L.V_MAX], ts)
         w_fb = w - 0.5 * s[L.TG_A] * ts  # its mean velocity over the last period: what the encoder's difference sees
         s[L.TG_R], s[L.TG_W], s[L.TG_A] = r_new, w_new, a
-        return r, w_fb, a
+        return r, w_fb, a, moving
     n = math.sqrt(0.25 + 2.0 * abs(d) / (a_brake * ts * ts)) - 0.5
     speed = min(a_brake * ts * n, abs(d) / ts, p[L.V_MAX])
     w_des = speed if d > 0.0 else -speed
@@ -230,7 +231,7 @@ def trajectory_step(s, p, x_ref: float):
         w_new = d / ts
         a = (w_new - w) / ts
     s[L.TG_R], s[L.TG_W], s[L.TG_A] = r + w_new * ts, w_new, a
-    return r, w, a  # where the trajectory is now (the encoder's instant) and its next acceleration
+    return r, w, a, moving  # where the trajectory is now (the encoder's instant) and its next acceleration
 
 
 @kernel
@@ -318,8 +319,7 @@ def controller_step(s, p, x_ref: float, u_residual: float) -> float:
             jm = s[L.ID_J]
             if p[L.ID_FC_ON] != 0.0:
                 fc = s[L.ID_FC]
-        ref_moving = x_ref != s[L.PV_PREV]  # rule 2 applies: the reference itself still moves
-        x_ref, w_ff, a_ff = trajectory_step(s, p, x_ref)
+        x_ref, w_ff, a_ff, ref_moving = trajectory_step(s, p, x_ref)  # ref_moving: rule 2 applies
         u_ff = jm * a_ff + p[L.FF_C] * w_ff + fc * detmath.tanh(w_ff)
     e = x_ref - s[L.X_MEAS]
     holding = x_ref == s[L.X_REF_PREV]  # the (trajectory's) reference did not move since the last period

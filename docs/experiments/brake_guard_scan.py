@@ -18,7 +18,7 @@ import json
 import math
 from pathlib import Path
 
-from presliding_env.benchmark import _records_from_trajectory, make_suite, simulate_scenarios, summarize
+from presliding_env.benchmark import evaluate, summarize
 from presliding_env.control import make_controller
 
 SHIPPED = Path(__file__).resolve().parents[2] / "agents" / "zoo" / "search-la-dd" / "config.json"
@@ -41,13 +41,7 @@ def main() -> None:
     for suite in ("duty", "robust", "settle"):
         for share in (float(x) for x in args.shares.split(",")):
             ctrl = dataclasses.replace(base, brake_guard_share=share, brake_guard_margin_mm=args.margin_mm)
-            recs = []
-            for seed in seeds:
-                scs = make_suite(suite, seed)
-                trs = simulate_scenarios(scs, [ctrl] * len(scs), seed)
-                recs += [
-                    r for sc, tr in zip(scs, trs, strict=True) for r in _records_from_trajectory("x", sc, seed, tr)
-                ]
+            recs = evaluate(ctrl, suite, seeds)
             s = summarize(recs)[0]
             print(
                 f"{suite:6s} trip {share:.1f}: {s['fraction_settled'] * 100:.1f} %, "
