@@ -201,6 +201,7 @@ def search_recipe(args: argparse.Namespace) -> Recipe:
         margin_mm=args.margin_um * 1e-3,
         draws=args.draws,
         guard=args.guard,
+        portable=args.portable,
     )
 
 
@@ -409,6 +410,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="search the braking guard's trip too (brake_guard_share: while the reference moves, an axis that needs "
         f"more than that share of the torque limit to stop at the stopped look-ahead point brakes as it needs; "
         f"default {'on' if SHIPPED.guard else 'off'}, the shipped recipe)",
+    )  # fmt: skip
+    r.add_argument(
+        "--portable", action=argparse.BooleanOptionalAction, default=SHIPPED.portable,
+        help="draw CMA-ES's candidates through its covariance's symmetric square root and round them, so the "
+        "search is the same on any CPU; --no-portable: the cmaes package's own sampling, whose path depends on "
+        f"the CPU's BLAS kernel (default {'on' if SHIPPED.portable else 'off'}, the shipped recipe)",
     )  # fmt: skip
     r.add_argument(
         "--table-suites", type=parse_suites, default=["settle", "robust", "duty", "paper"],

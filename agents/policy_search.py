@@ -73,6 +73,7 @@ class Recipe(NamedTuple):
     hinge: bool = False  # count time only where it is slower than the best 2-DOF baseline's
     margin_mm: float = 0.0  # charge the bar's hard figures from this far inside their limits (0: at them)
     guard: bool = False  # search the braking guard's trip (brake_guard_share; needs brake_plan)
+    portable: bool = True  # candidates the same on any CPU (cma_minimise's ``portable``)
 
 
 SHIPPED = Recipe()  # the recipe of the shipped `search-la-dd` (``python -m agents search``'s defaults)
@@ -108,6 +109,52 @@ def _cma_class() -> Any:
     return CMA
 
 
+# The portable search: candidates that do not depend on how the CPU's BLAS rounds.
+Z_GRID = 2.0**-24  # CMA-ES coordinates are rounded to this absolute grid (about 6e-8; a range is ±7)
+PARAMETER_BITS = 30  # decoded parameters are rounded to this many significant bits (about 1e-9)
+
+
+def snap(z: np.ndarray) -> np.ndarray:
+    """CMA-ES coordinates rounded to :data:`Z_GRID`: two machines whose arithmetic differs in the
+    last bits (about 1e-15 here) land on the same point unless one sits within that much of a
+    rounding boundary (odds about 1e-8 per coordinate)."""
+    return np.round(np.asarray(z, dtype=np.float64) / Z_GRID) * Z_GRID
+
+
+def snap_parameters(d: dict[str, float]) -> dict[str, float]:
+    """Each parameter rounded to :data:`PARAMETER_BITS` significant bits (what the libm ``exp``
+    and ``pow`` of :func:`decode` may round differently by CPU is far below that)."""
+    scale = 2.0**PARAMETER_BITS
+    out = {}
+    for name, value in d.items():
+        m, e = math.frexp(value)
+        out[name] = math.ldexp(round(m * scale) / scale, e)
+    return out
+
+
+def _portable_cma_class() -> Any:
+    """``cmaes.CMA`` drawing each candidate through the symmetric square root of its covariance,
+    m + σ·B·D·Bᵀ·z, instead of the library's m + σ·B·D·z.  Both are N(m, σ²C) for z ~ N(0, I), but
+    B·D·z depends on which eigenvectors ``numpy.linalg.eigh`` returns, and where eigenvalues repeat
+    (after the first generation most of them do: the update has rank population/2 + 1) that choice
+    is arbitrary and differs between OpenBLAS's CPU kernels by O(1): the search then goes another
+    way on another CPU.  B·D·Bᵀ = C^½ is the same whichever eigenvectors are returned.  Overrides
+    the library's ``_sample_solution`` (cmaes 0.11 to 0.13 keep its names)."""
+    CMA = _cma_class()
+    needed = ("_sample_solution", "_eigen_decomposition")
+    if not all(hasattr(CMA, name) for name in needed):
+        raise ImportError(f"this cmaes ({getattr(CMA, '__module__', '?')}) has no {' or '.join(needed)}: "
+                          "the portable search needs cmaes>=0.11,<1")  # fmt: skip
+
+    class PortableCMA(CMA):  # type: ignore[misc, valid-type]
+        def _sample_solution(self) -> np.ndarray:
+            B, D = self._eigen_decomposition()
+            z = self._rng.randn(self._n_dim)
+            return self._mean + self._sigma * (B @ (D * (B.T @ z)))
+
+    return PortableCMA
+
+
 def cma_minimise(
     start: dict[str, float],
     space: list,
@@ -120,14 +167,20 @@ def cma_minimise(
     describe: Callable[[dict], str] = lambda summ: "",
     archive: list[tuple[float, dict, dict]] | None = None,
     objective_many: Callable[[list[dict[str, float]]], list[tuple[float, dict]]] | None = None,
+    portable: bool = True,
 ) -> tuple[float, dict, dict]:
     """CMA-ES (the ``cmaes`` package) from ``start`` over ``space``: ``objective(point)`` →
     (cost, its summaries), or ``objective_many(points)`` → one (cost, summaries) per point for a
     whole generation at once (what a pool of workers evaluates); the result is the same either
     way.  Prints the best cost after each generation (and ``describe`` of its summaries);
     returns the best (cost, point, summaries) seen, ``best`` included.  ``archive``, if given,
-    gets every evaluated (cost, point, summaries) appended."""
-    CMA = _cma_class()
+    gets every evaluated (cost, point, summaries) appended.  ``portable`` (the default) makes the
+    candidates the same on any CPU: the symmetric square-root sampling of
+    :func:`_portable_cma_class`, and the start, every candidate and its parameters rounded
+    (:func:`snap`, :func:`snap_parameters`); off, the ``cmaes`` package as it is."""
+    CMA = _portable_cma_class() if portable else _cma_class()
+    rounded = snap if portable else np.asarray
+    as_point = (lambda z: snap_parameters(decode(z, space))) if portable else (lambda z: decode(z, space))
     if objective_many is None:
         if objective is None:
             raise ValueError("cma_minimise needs objective or objective_many")
@@ -136,12 +189,12 @@ def cma_minimise(
         def objective_many(points: list[dict[str, float]]) -> list[tuple[float, dict]]:
             return [single(d) for d in points]
 
-    opt = CMA(mean=encode(start, space), sigma=sigma, seed=seed, population_size=population)
+    opt = CMA(mean=rounded(encode(start, space)), sigma=sigma, seed=seed, population_size=population)
     best = best or (math.inf, start, {})
     t0 = time.time()
     for g in range(generations):
-        zs = [opt.ask() for _ in range(opt.population_size)]
-        points = [decode(z, space) for z in zs]
+        zs = [rounded(opt.ask()) for _ in range(opt.population_size)]
+        points = [as_point(z) for z in zs]
         told = []
         for z, d, (c, summ) in zip(zs, points, objective_many(points), strict=True):
             told.append((z, c))
@@ -392,7 +445,7 @@ def _search(seed: int, recipe: Recipe, evaluator: Evaluator) -> dict[str, Any]:
     archive: list[tuple[float, dict, dict]] = [best]
     best = cma_minimise(start, space, None, recipe.generations, seed, recipe.population, sigma=0.5, best=best,
                         describe=lambda summ: f"  {row(summ)}", archive=archive,
-                        objective_many=objective_many)  # fmt: skip
+                        objective_many=objective_many, portable=recipe.portable)  # fmt: skip
     validation = select_on_validation(
         archive, recipe.validate, training_draws(recipe.draws, seed, VALIDATION_OFFSET), recipe, make, evaluator
     )

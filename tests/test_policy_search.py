@@ -3,8 +3,13 @@ on a small draw, the run folder it writes and how evaluate, ship and export take
 
 import json
 import math
+import os
+import platform
+import subprocess
+import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 pytest.importorskip("cmaes")
@@ -216,3 +221,76 @@ def test_without_cmaes_the_search_says_which_extra_before_it_runs_anything(monke
         ps.search(0)
     assert main(["search", "--seeds", "0", "--out", "unused"]) == 3
     assert "pip install -e '.[limit]'" in capsys.readouterr().err
+
+
+# -- the portable search: the same candidates on any CPU -------------------------------------
+def _degenerate_cma(cls):
+    """A CMA whose covariance has a repeated eigenvalue (most of them do after one generation):
+    C = diag(4, 1, 1, 1)."""
+    opt = cls(mean=np.zeros(4), sigma=1.0, seed=3, population_size=8)
+    opt._C = np.diag([4.0, 1.0, 1.0, 1.0])
+    opt._B, opt._D = None, None
+    return opt
+
+
+def _draws(opt, rotate=False):
+    B, D = opt._eigen_decomposition()
+    if rotate:  # another orthonormal eigenbasis of the same C, as another BLAS kernel may return
+        block = np.flatnonzero(np.isclose(D, 1.0))  # the eigenvalue 1, three times
+        c, s = math.cos(0.7), math.sin(0.7)
+        q = np.eye(4)
+        q[np.ix_(block[:2], block[:2])] = [[c, -s], [s, c]]  # two of its axes turned into each other
+        q[block[2], block[2]] = -1.0  # and one eigenvector's sign flipped
+        opt._B = B @ q
+    return np.array([opt._sample_solution() for _ in range(5)])
+
+
+def test_portable_sampling_does_not_depend_on_which_eigenvectors_eigh_returns():
+    """Within a repeated eigenvalue any rotation is an eigenbasis: the library's m + σBDz moves by
+    O(1) with it, the symmetric square root's m + σBDBᵀz (the same distribution) does not."""
+    library = ps._cma_class()
+    assert np.abs(_draws(_degenerate_cma(library), rotate=True) - _draws(_degenerate_cma(library))).max() > 0.1
+    portable = ps._portable_cma_class()
+    assert np.abs(_draws(_degenerate_cma(portable), rotate=True) - _draws(_degenerate_cma(portable))).max() < 1e-12
+    opt = _degenerate_cma(portable)
+    draws = np.array([opt._sample_solution() for _ in range(20000)])
+    assert np.cov(draws.T) == pytest.approx(np.diag([4.0, 1.0, 1.0, 1.0]), abs=0.1)  # still N(m, σ²C)
+
+
+def test_snap_rounds_to_the_grid_and_keeps_parameters_to_30_bits():
+    z = np.array([0.1234567891234, -3.0, 1e-17])
+    assert ps.snap(z) == pytest.approx(z, abs=ps.Z_GRID)
+    assert np.all(ps.snap(z + 1e-15) == ps.snap(z))  # last-bit noise lands on the same point
+    d = {"kp": 0.008200836031270472, "approach_c": 632.875712266054}
+    snapped = ps.snap_parameters(d)
+    assert snapped == pytest.approx(d, rel=2.0**-29) and snapped != d
+    assert ps.snap_parameters(snapped) == snapped
+
+
+_KERNEL_PROBE = """
+import sys, numpy as np
+from agents import policy_search as ps
+space = ps.SPACE + [ps.PREVIEW_BRAKE, ps.DEADBAND]
+archive = []
+def objective(d):  # quantised like a settling time, so close candidates tie as they do in the search
+    z = ps.encode(d, space)
+    return float(np.round(np.sum((z - 0.3) ** 2) * 4) / 4), {}
+ps.cma_minimise({n: ps.START[n] for n, *_ in space}, space, objective, 8, 4, 12, 0.5, archive=archive,
+                portable=sys.argv[1] == "portable")
+print(repr([[p[n] for n, *_ in space] for _, p, _ in archive]))
+"""
+
+
+@pytest.mark.skipif(platform.machine() not in ("x86_64", "AMD64"), reason="OpenBLAS's x86 kernels")
+def test_the_portable_search_is_the_same_with_every_openblas_kernel():
+    """OpenBLAS picks its kernels by CPU (OPENBLAS_CORETYPE forces one): the library's sampling
+    takes another path with another kernel from the second generation on (measured: Prescott and
+    SkylakeX differ from this machine's by O(1)); the portable search is the same to the bit."""
+    kernels = ("", "Prescott", "Sandybridge")
+    runs = {}
+    for kernel in kernels:
+        env = {**os.environ, "OPENBLAS_CORETYPE": kernel} if kernel else os.environ
+        out = subprocess.run([sys.executable, "-c", _KERNEL_PROBE, "portable"], env=env, capture_output=True,
+                             text=True, check=True, timeout=300)  # fmt: skip
+        runs[kernel] = out.stdout
+    assert len(runs[""]) > 1000 and all(runs[k] == runs[""] for k in kernels)

@@ -87,7 +87,9 @@ def main() -> None:
         summ = summaries(controller(d))
         return cost(summ), summ
 
-    best = cma_minimise(start, SPACE, objective, args.generations, args.seed, population=10, sigma=0.6)
+    best = cma_minimise(
+        start, SPACE, objective, args.generations, args.seed, population=10, sigma=0.6, portable=False
+    )  # the sampling its recorded runs used
     print("best parameters", json.dumps(best[1]))
     print(f"best {row(best[2])}  cost {best[0]:.1f}")
 
