@@ -76,6 +76,9 @@ class Recipe(NamedTuple):
     portable: bool = True  # candidates the same on any CPU (cma_minimise's ``portable``)
 
 
+# what a run that recorded no such field ran with, for a field whose default changed what a search does
+# (a field missing elsewhere is at its default, which adds nothing): runs before the portable sampling
+BEFORE_FIELD = {"portable": False}
 SHIPPED = Recipe()  # the recipe of the shipped `search-la-dd` (``python -m agents search``'s defaults)
 
 

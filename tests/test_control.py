@@ -536,7 +536,8 @@ def test_the_braking_guard_in_closed_form():
 
 def test_the_braking_guard_keeps_rule_2_where_the_searched_controller_passes_its_target():
     """On a training draw's `duty` cycle (seed 1502, a 2SEP plant with 0.7× friction, 1.2×
-    inertia, 32 µm backlash) the shipped searched controller passes its target by more than the
+    inertia, 32 µm backlash) the searched controller the guard was measured on (`search-la-dd` as
+    shipped before the portable search, kept in tests/data) passes its target by more than the
     band on two stops while the reference still moves; with the braking guard tripping at 0.7 of
     the torque limit it keeps rule 2 there and settles every stop.  On `settle` moves, whose
     axis arrives after the reference has stopped, the guard changes no settling time."""
@@ -546,7 +547,7 @@ def test_the_braking_guard_keeps_rule_2_where_the_searched_controller_passes_its
 
     from presliding_env.benchmark import evaluate, make_suite
 
-    spec = json.loads((Path(__file__).parents[1] / "agents" / "zoo" / "search-la-dd" / "config.json").read_text())
+    spec = json.loads((Path(__file__).parent / "data" / "search_la_dd_library.json").read_text())
     shipped = pe.make_controller(spec["controller"])
     guarded = dataclasses.replace(shipped, brake_guard_share=0.7)
     cycle = [sc for sc in make_suite("duty", 1502) if sc.name.startswith("duty/cycle23/")]

@@ -173,7 +173,7 @@ def test_shipped_search_command_still_reproduces_the_searched_controller(model_d
     import shlex
 
     from agents.__main__ import build_parser, search_recipe
-    from agents.policy_search import controller
+    from agents.policy_search import BEFORE_FIELD, controller
     from presliding_env.control import make_controller
 
     cfg = json.loads((model_dir / "config.json").read_text())
@@ -181,7 +181,9 @@ def test_shipped_search_command_still_reproduces_the_searched_controller(model_d
     args = build_parser().parse_args(shlex.split(line)[3:])
     assert args.command == "search" and args.seeds == [cfg["recipe_seed"]]
     recipe = search_recipe(args)
-    # a field the recipe gained after the search ran is at its default there (the default adds nothing)
-    assert {k: cfg.get(k, type(recipe)._field_defaults[k]) for k in recipe._fields} == recipe._asdict()
+    # a field the recipe gained after the search ran is at its default there (the default adds nothing),
+    # but for one whose default changed what a search does (BEFORE_FIELD: the portable sampling)
+    before = {**type(recipe)._field_defaults, **BEFORE_FIELD}
+    assert {k: cfg.get(k, before[k]) for k in recipe._fields} == recipe._asdict()
     made = controller(cfg["parameters"], zoh=recipe.zoh, brake_plan=recipe.brake_plan, coulomb=recipe.coulomb)
     assert made == make_controller(cfg["controller"])

@@ -32,12 +32,15 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seeds", default="1502,1503", help="training seeds, comma-separated (default 1502,1503)")
     ap.add_argument("--shares", default="0,0.3,0.5,0.7", help="guard trips to run, comma-separated (0: off)")
+    ap.add_argument("--config", type=Path, default=SHIPPED,
+                    help="a searched controller's config.json (default: the shipped search-la-dd; "
+                    "tests/data/search_la_dd_library.json: the one shipped before the portable search)")  # fmt: skip
     ap.add_argument("--margin-mm", type=float, default=0.005, help="brake_guard_margin_mm (default 0.005)")
     args = ap.parse_args()
     seeds = [int(s) for s in args.seeds.split(",")]
     if 0 in seeds:
         ap.error("--seeds: seed 0 is the benchmark's; scan on training draws")
-    base = make_controller(json.loads(SHIPPED.read_text())["controller"])
+    base = make_controller(json.loads(args.config.read_text())["controller"])
     for suite in ("duty", "robust", "settle"):
         for share in (float(x) for x in args.shares.split(",")):
             ctrl = dataclasses.replace(base, brake_guard_share=share, brake_guard_margin_mm=args.margin_mm)

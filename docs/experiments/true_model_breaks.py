@@ -85,9 +85,12 @@ def factors(base, seed: int) -> None:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seed", type=int, default=0, help="benchmark seed (default 0)")
+    ap.add_argument("--config", type=Path, default=SHIPPED,
+                    help="a searched controller's config.json (default: the shipped search-la-dd; "
+                    "tests/data/search_la_dd_library.json: the one shipped before the portable search)")  # fmt: skip
     ap.add_argument("--factors", action="store_true", help="undo each drawn mismatch of the rule-breaking scenarios")
     args = ap.parse_args()
-    base = make_controller(json.loads(SHIPPED.read_text())["controller"])
+    base = make_controller(json.loads(args.config.read_text())["controller"])
     if args.factors:
         factors(base, args.seed)
         return
