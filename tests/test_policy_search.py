@@ -286,7 +286,8 @@ def test_the_portable_search_is_the_same_with_every_openblas_kernel():
     """OpenBLAS picks its kernels by CPU (OPENBLAS_CORETYPE forces one): the library's sampling
     takes another path with another kernel from the second generation on (measured: Prescott and
     SkylakeX differ from this machine's by O(1)); the portable search is the same to the bit."""
-    kernels = ("", "Prescott", "Sandybridge")
+    flags = Path("/proc/cpuinfo").read_text() if Path("/proc/cpuinfo").exists() else ""
+    kernels = ("", "Prescott") + (("Sandybridge",) if " avx " in flags else ())  # Sandybridge's needs AVX
     runs = {}
     for kernel in kernels:
         env = {**os.environ, "OPENBLAS_CORETYPE": kernel} if kernel else os.environ
