@@ -127,6 +127,7 @@ def test_cli_help_bad_argument_missing_model(capsys):
     recipe = search_recipe(build_parser().parse_args(["search", "--guard", "--margin-um", "5"]))
     assert recipe.guard and recipe.margin_mm == pytest.approx(0.005)
     assert search_recipe(build_parser().parse_args(["search"])) == SHIPPED  # the defaults
+    assert SHIPPED.portable and not search_recipe(build_parser().parse_args(["search", "--no-portable"])).portable
     r = _cli("--help")  # and once as the command a user types
     assert r.returncode == 0 and "usage" in r.stdout
     r = _cli("train", "--algo", "dqn")
