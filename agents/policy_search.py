@@ -139,7 +139,7 @@ def _portable_cma_class() -> Any:
     """``cmaes.CMA`` drawing each candidate through the symmetric square root of its covariance,
     m + σ·B·D·Bᵀ·z, instead of the library's m + σ·B·D·z.  Both are N(m, σ²C) for z ~ N(0, I), but
     B·D·z depends on which eigenvectors ``numpy.linalg.eigh`` returns, and where eigenvalues repeat
-    (after the first generation most of them do: the update has rank population/2 + 1) that choice
+    (after the first generation 3 of 15 do: the update has rank 12, one per candidate) that choice
     is arbitrary and differs between OpenBLAS's CPU kernels by O(1): the search then goes another
     way on another CPU.  B·D·Bᵀ = C^½ is the same whichever eigenvectors are returned.  Overrides
     the library's ``_sample_solution`` (cmaes 0.11 to 0.13 keep its names)."""

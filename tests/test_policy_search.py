@@ -225,7 +225,7 @@ def test_without_cmaes_the_search_says_which_extra_before_it_runs_anything(monke
 
 # -- the portable search: the same candidates on any CPU -------------------------------------
 def _degenerate_cma(cls):
-    """A CMA whose covariance has a repeated eigenvalue (most of them do after one generation):
+    """A CMA whose covariance has a repeated eigenvalue (3 of 15 do after the first generation):
     C = diag(4, 1, 1, 1)."""
     opt = cls(mean=np.zeros(4), sigma=1.0, seed=3, population_size=8)
     opt._C = np.diag([4.0, 1.0, 1.0, 1.0])
