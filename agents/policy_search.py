@@ -28,6 +28,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from presliding_env import portable_cma
 from presliding_env.benchmark import evaluate, summarize
 from presliding_env.control import PPIAG2DOFIDDD, two_dof_accel
 from presliding_env.metrics import BAND_MM
@@ -104,24 +105,23 @@ def encode(d: dict[str, float], space: list) -> np.ndarray:
     return np.log(t / (1 - t))
 
 
-def _cma_class() -> Any:
-    try:
-        from cmaes import CMA
-    except ImportError as exc:
-        raise ImportError(f"the policy search needs cmaes: pip install -e '.[limit]' ({exc})") from None
-    return CMA
-
-
-# The portable search: candidates that do not depend on how the CPU's BLAS rounds.
-Z_GRID = 2.0**-24  # CMA-ES coordinates are rounded to this absolute grid (about 6e-8; a range is ±7)
+# The portable search: candidates that do not depend on how the CPU's BLAS rounds
+# (presliding_env.portable_cma; docs/reproducibility.md, "Why the policy search is portable").
+Z_GRID = portable_cma.GRID  # CMA-ES coordinates are rounded to this absolute grid (about 6e-8; a range is ±7)
 PARAMETER_BITS = 30  # decoded parameters are rounded to this many significant bits (about 1e-9)
 
 
+def _cma_class() -> Any:
+    return portable_cma.cma_class()
+
+
+def _portable_cma_class() -> Any:
+    return portable_cma.portable_cma_class()
+
+
 def snap(z: np.ndarray) -> np.ndarray:
-    """CMA-ES coordinates rounded to :data:`Z_GRID`: two machines whose arithmetic differs in the
-    last bits (about 1e-15 here) land on the same point unless one sits within that much of a
-    rounding boundary (odds about 1e-8 per coordinate)."""
-    return np.round(np.asarray(z, dtype=np.float64) / Z_GRID) * Z_GRID
+    """CMA-ES coordinates rounded to :data:`Z_GRID` (:func:`presliding_env.portable_cma.snap`)."""
+    return portable_cma.snap(z, Z_GRID)
 
 
 def snap_parameters(d: dict[str, float]) -> dict[str, float]:
@@ -133,29 +133,6 @@ def snap_parameters(d: dict[str, float]) -> dict[str, float]:
         m, e = math.frexp(value)
         out[name] = math.ldexp(round(m * scale) / scale, e)
     return out
-
-
-def _portable_cma_class() -> Any:
-    """``cmaes.CMA`` drawing each candidate through the symmetric square root of its covariance,
-    m + σ·B·D·Bᵀ·z, instead of the library's m + σ·B·D·z.  Both are N(m, σ²C) for z ~ N(0, I), but
-    B·D·z depends on which eigenvectors ``numpy.linalg.eigh`` returns, and where eigenvalues repeat
-    (after the first generation 3 of 15 do: the update has rank 12, one per candidate) that choice
-    is arbitrary and differs between OpenBLAS's CPU kernels by O(1): the search then goes another
-    way on another CPU.  B·D·Bᵀ = C^½ is the same whichever eigenvectors are returned.  Overrides
-    the library's ``_sample_solution`` (cmaes 0.11 to 0.13 keep its names)."""
-    CMA = _cma_class()
-    needed = ("_sample_solution", "_eigen_decomposition")
-    if not all(hasattr(CMA, name) for name in needed):
-        raise ImportError(f"this cmaes ({getattr(CMA, '__module__', '?')}) has no {' or '.join(needed)}: "
-                          "the portable search needs cmaes>=0.11,<1")  # fmt: skip
-
-    class PortableCMA(CMA):  # type: ignore[misc, valid-type]
-        def _sample_solution(self) -> np.ndarray:
-            B, D = self._eigen_decomposition()
-            z = self._rng.randn(self._n_dim)
-            return self._mean + self._sigma * (B @ (D * (B.T @ z)))
-
-    return PortableCMA
 
 
 def cma_minimise(
@@ -179,7 +156,7 @@ def cma_minimise(
     returns the best (cost, point, summaries) seen, ``best`` included.  ``archive``, if given,
     gets every evaluated (cost, point, summaries) appended.  ``portable`` (the default) makes the
     candidates the same on any CPU: the symmetric square-root sampling of
-    :func:`_portable_cma_class`, and the start, every candidate and its parameters rounded
+    :func:`presliding_env.portable_cma.portable_cma_class`, and the start, every candidate and its parameters rounded
     (:func:`snap`, :func:`snap_parameters`); off, the ``cmaes`` package as it is."""
     CMA = _portable_cma_class() if portable else _cma_class()
     rounded = snap if portable else np.asarray
