@@ -9,8 +9,12 @@ llvmlite, torch versions), one SHA-256 per suite and reference controller over e
 control step's float64 record (``presliding_env.fingerprint``), and for every shipped agent
 per suite the summary and a SHA-256 of its records.  ``--numerics torch`` evaluates the
 agents with SB3's float32 ``predict`` instead of the exact float64 path, to see how far that
-one drifts between two machines.  ``--size full`` runs the full suites.  ``--compare`` exits
-1 if anything differs and prints, per agent and suite, how many records differ and by how much.
+one drifts between two machines.  With cmaes installed it also holds a SHA-256 of the
+candidates a short CMA-ES run draws on a fixed test cost, with the policy search's portable
+sampling (which must match) and with the cmaes package's own (which may differ between BLAS
+kernels: the limit's refinement and ``agents search --no-portable`` use it).  ``--size full``
+runs the full suites.  ``--compare`` exits 1 if anything differs and prints, per agent and
+suite, how many records differ and by how much.
 """
 
 from __future__ import annotations
@@ -55,11 +59,36 @@ def agent_fingerprint(numerics: str, size: str) -> dict[str, Any]:
     return out
 
 
+def cma_fingerprint() -> dict[str, str] | None:
+    """SHA-256 of every candidate of 10 CMA-ES generations (15 dimensions, population 12, seed 4)
+    on a fixed quantised cost, portable and library sampling; None without cmaes."""
+    import numpy as np
+
+    from presliding_env import portable_cma
+
+    try:
+        classes = {"portable": portable_cma.portable_cma_class(), "library": portable_cma.cma_class()}
+    except ImportError:
+        return None
+    out = {}
+    for name, cls in classes.items():
+        rounded = portable_cma.snap if name == "portable" else np.asarray
+        opt = cls(mean=rounded(np.linspace(-1.0, 1.0, 15)), sigma=0.5, seed=4, population_size=12)
+        drawn = []
+        for _ in range(10):
+            zs = [rounded(opt.ask()) for _ in range(opt.population_size)]
+            opt.tell([(z, float(np.round(np.sum((z - 0.3) ** 2) * 4) / 4)) for z in zs])
+            drawn += zs
+        out[name] = hashlib.sha256(np.array(drawn).tobytes()).hexdigest()
+    return out
+
+
 def record(args: argparse.Namespace) -> int:
     fp = {
         "machine": machine_info(),
         "size": args.size,
         "reference_digests": reference_digests(),
+        "cma": cma_fingerprint(),
         "agents": {} if args.no_agents else agent_fingerprint(args.numerics, args.size),
     }
     text = json.dumps(fp, indent=1)
@@ -98,6 +127,13 @@ def compare(path_a: str, path_b: str) -> int:
             other = b["reference_digests"].get(suite, {}).get(c)
             same &= d == other
             print(f"  {suite:7s} {c:14s} {'bit-identical' if d == other else 'DIFFERENT'}")
+    ca, cb = a.get("cma"), b.get("cma")
+    if ca and cb:
+        print("CMA-ES candidates (SHA-256 of a short run on a test cost):")
+        same &= ca["portable"] == cb["portable"]
+        print(f"  portable (agents search) {'bit-identical' if ca['portable'] == cb['portable'] else 'DIFFERENT'}")
+        lib = "bit-identical" if ca["library"] == cb["library"] else "differs (its BLAS kernels differ)"
+        print(f"  library (--no-portable, the limit's refinement) {lib}")
     print("shipped agents:")
     for name, fa in a["agents"].items():
         fb = b["agents"].get(name)
