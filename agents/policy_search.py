@@ -107,21 +107,11 @@ def encode(d: dict[str, float], space: list) -> np.ndarray:
 
 # The portable search: candidates that do not depend on how the CPU's BLAS rounds
 # (presliding_env.portable_cma; docs/reproducibility.md, "Why the policy search is portable").
-Z_GRID = portable_cma.GRID  # CMA-ES coordinates are rounded to this absolute grid (about 6e-8; a range is ±7)
+_cma_class = portable_cma.cma_class
+_portable_cma_class = portable_cma.portable_cma_class
+snap = portable_cma.snap  # CMA-ES coordinates rounded to Z_GRID
+Z_GRID = portable_cma.GRID  # about 6e-8; a range spans about ±7
 PARAMETER_BITS = 30  # decoded parameters are rounded to this many significant bits (about 1e-9)
-
-
-def _cma_class() -> Any:
-    return portable_cma.cma_class()
-
-
-def _portable_cma_class() -> Any:
-    return portable_cma.portable_cma_class()
-
-
-def snap(z: np.ndarray) -> np.ndarray:
-    """CMA-ES coordinates rounded to :data:`Z_GRID` (:func:`presliding_env.portable_cma.snap`)."""
-    return portable_cma.snap(z, Z_GRID)
 
 
 def snap_parameters(d: dict[str, float]) -> dict[str, float]:
