@@ -202,6 +202,8 @@ def search_recipe(args: argparse.Namespace) -> Recipe:
         draws=args.draws,
         guard=args.guard,
         portable=args.portable,
+        zoh=args.zoh,
+        start=args.start,
     )
 
 
@@ -371,7 +373,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_ray_args(u)
     u.set_defaults(func=cmd_tune)
 
-    from .policy_search import DRAWS, SHIPPED
+    from .policy_search import DRAWS, SHIPPED, STARTS
 
     r = sub.add_parser(
         "search",
@@ -416,6 +418,16 @@ def build_parser() -> argparse.ArgumentParser:
         help="draw CMA-ES's candidates through its covariance's symmetric square root and round them, so the "
         "search is the same on any CPU; --no-portable: the cmaes package's own sampling, whose path depends on "
         f"the CPU's BLAS kernel (default {'on' if SHIPPED.portable else 'off'}, the shipped recipe)",
+    )  # fmt: skip
+    r.add_argument(
+        "--zoh", action=argparse.BooleanOptionalAction, default=SHIPPED.zoh,
+        help="the sampled-exact trajectory (trajectory_zoh: it advances as the plant under the held torque does; "
+        f"default {'on' if SHIPPED.zoh else 'off'}, the shipped recipe)",
+    )  # fmt: skip
+    r.add_argument(
+        "--start", choices=sorted(STARTS), default=SHIPPED.start,
+        help="the search's start point (agents.policy_search.STARTS; la: P-PI-AG-2DOF-LA's trajectory and landing "
+        f"with the delay-safe loop's; zoh: share 0.8 and a 3 µm landing, for --zoh; default {SHIPPED.start})",
     )  # fmt: skip
     r.add_argument(
         "--table-suites", type=parse_suites, default=["settle", "robust", "duty", "paper"],

@@ -54,6 +54,11 @@ START = {
     "delay_safe_p": 50.0, "delay_safe_residual_filter_s": 0.05, "identify_prior_samples": 1.0, "preview_share": 0.3,
     "delay_safe_fffo_deadband_mm": 0.006, "brake_guard_share": 0.7,
 }  # fmt: skip
+# the sampled-exact trajectory's start: it tracks the trajectory exactly, so it brakes at a higher share
+# without the lead that overshoots, and lands from nearer the target (the lowest summed training cost
+# over recipe seeds 0-4 of shares 0.7-0.85 and three landings at the start, docs/agents.md)
+START_ZOH = {**START, "share": 0.8, "landing_offset_mm": 0.003, "landing_tau_s": 0.006}
+STARTS = {"la": START, "zoh": START_ZOH}
 BEHIND_PER_MS = 60.0  # cost per ms by which a median or p90 is slower than the best 2-DOF baseline's
 
 
@@ -65,7 +70,7 @@ class Recipe(NamedTuple):
     preview_brake: bool = True  # search the braking share onto the look-ahead
     brake_plan: bool = True  # that braking decided once per move (needs preview_brake)
     deadband: bool = True  # search the delay-safe loop's FFFO deadband
-    zoh: bool = False  # the sampled-exact trajectory
+    zoh: bool = True  # the sampled-exact trajectory
     draws: str = "wide"
     validate: int = 10  # the points of lowest training cost re-scored on validation draws
     generations: int = 10
@@ -75,11 +80,13 @@ class Recipe(NamedTuple):
     margin_mm: float = 0.0  # charge the bar's hard figures from this far inside their limits (0: at them)
     guard: bool = False  # search the braking guard's trip (brake_guard_share; needs brake_plan)
     portable: bool = True  # candidates the same on any CPU (cma_minimise's ``portable``)
+    start: str = "zoh"  # the search's start point, STARTS[start]
 
 
 # what a run that recorded no such field ran with, for a field whose default changed what a search does
-# (a field missing elsewhere is at its default, which adds nothing): runs before the portable sampling
-BEFORE_FIELD = {"portable": False}
+# (a field missing elsewhere is at its default, which adds nothing): runs before the portable sampling,
+# and before the named starts (they started at START)
+BEFORE_FIELD = {"portable": False, "start": "la"}
 SHIPPED = Recipe()  # the recipe of the shipped `search-la-dd` (``python -m agents search``'s defaults)
 
 
@@ -367,6 +374,8 @@ def row(summ: dict[str, dict]) -> str:
 
 # -- the search ---------------------------------------------------------------------------
 def check_recipe(recipe: Recipe) -> None:
+    if recipe.start not in STARTS:
+        raise ValueError(f"start={recipe.start!r} is unknown; choose one of {', '.join(map(repr, sorted(STARTS)))}")
     if recipe.draws not in DRAWS:
         raise ValueError(f"draws={recipe.draws!r} is unknown; choose one of {', '.join(map(repr, sorted(DRAWS)))}")
     if recipe.brake_plan and not recipe.preview_brake:
@@ -400,7 +409,7 @@ def _search(seed: int, recipe: Recipe, evaluator: Evaluator) -> dict[str, Any]:
     space = space + [PREVIEW_BRAKE] if recipe.preview_brake else space
     space = space + [DEADBAND] if recipe.deadband else space
     space = space + [GUARD] if recipe.guard else space
-    start = {name: START[name] for name, *_ in space}
+    start = {name: STARTS[recipe.start][name] for name, *_ in space}
     make = functools.partial(controller, zoh=recipe.zoh, brake_plan=recipe.brake_plan, coulomb=recipe.coulomb)
     score, baselines = scorer(training, recipe.draws, recipe.behind_per_ms, recipe.hinge, evaluator, recipe.margin_mm)
     for name in [n for n in ("p-pi-fffo", "p-pi-ag-2dof-la", "p-pi-ag-2dof-id-dd") if n in baselines]:

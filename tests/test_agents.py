@@ -128,6 +128,10 @@ def test_cli_help_bad_argument_missing_model(capsys):
     assert recipe.guard and recipe.margin_mm == pytest.approx(0.005)
     assert search_recipe(build_parser().parse_args(["search"])) == SHIPPED  # the defaults
     assert SHIPPED.portable and not search_recipe(build_parser().parse_args(["search", "--no-portable"])).portable
+    other = search_recipe(build_parser().parse_args(["search", "--no-zoh", "--start", "la"]))
+    assert (other.zoh, other.start) == (False, "la")
+    other = search_recipe(build_parser().parse_args(["search", "--zoh", "--start", "zoh"]))
+    assert (other.zoh, other.start) == (True, "zoh")
     r = _cli("--help")  # and once as the command a user types
     assert r.returncode == 0 and "usage" in r.stdout
     r = _cli("train", "--algo", "dqn")

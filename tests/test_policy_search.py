@@ -113,8 +113,21 @@ def test_bad_recipes_are_refused():
         ps.check_recipe(ps.SHIPPED._replace(generations=0))
     with pytest.raises(ValueError, match="population=3 must be a whole number from 4"):
         ps.check_recipe(ps.SHIPPED._replace(population=3))
+    with pytest.raises(ValueError, match="start='nope' is unknown; choose one of 'la', 'zoh'"):
+        ps.check_recipe(ps.SHIPPED._replace(start="nope"))
     with pytest.raises(ValueError, match="workers=0 must be a whole number from 1"):
         ps.Evaluator(0)
+
+
+def test_every_start_is_a_point_of_the_whole_space():
+    """Each named start holds every parameter any recipe searches, inside its range; the
+    sampled-exact one differs from the look-ahead one in the trajectory's share and landing only."""
+    space = ps.SPACE + [ps.PREVIEW_BRAKE, ps.DEADBAND, ps.GUARD]
+    for start in ps.STARTS.values():
+        for name, low, high, _ in space:
+            assert low <= start[name] <= high, name
+    differ = {k for k in ps.START if ps.START_ZOH[k] != ps.START[k]}
+    assert differ == {"share", "landing_offset_mm", "landing_tau_s"}
 
 
 @pytest.fixture(scope="module")

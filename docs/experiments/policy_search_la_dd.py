@@ -102,12 +102,12 @@ def main() -> None:
     if args.brake_plan and not args.preview_brake:
         ap.error("--brake-plan chooses between the full rate and the searched gentle one: it needs --preview-brake")
     if args.evaluate is None:
-        # portable=False: the cmaes package's own sampling, which its recorded runs used
+        # portable=False: the cmaes package's own sampling, which its recorded runs used; start la: theirs
         recipe = Recipe(identify=not args.no_identify, coulomb=True, preview_brake=args.preview_brake,
                         brake_plan=args.brake_plan,
                         deadband=args.deadband, zoh=args.zoh, draws=args.draws, validate=args.validate,
                         generations=args.generations, population=args.population, behind_per_ms=args.behind_weight,
-                        hinge=args.hinge, portable=False)  # fmt: skip
+                        hinge=args.hinge, portable=False, start="la")  # fmt: skip
         result = search(args.seed, recipe)
         print("best parameters", json.dumps(result["parameters"]))
         print(f"wrote {write_run(args.out, result)}")
