@@ -36,8 +36,13 @@ def main() -> None:
     print("| share | landing | default trajectory | sampled-exact |\n|---|---|---|---|")
     for share, (offset, tau) in itertools.product(SHARES, LANDINGS):
         made = [
-            dataclasses.replace(PPIAG2DOFLA(), trajectory_accel_mm_s2=two_dof_accel(share=share),
-                                landing_offset_mm=offset, landing_tau_s=tau, trajectory_zoh=zoh)  # fmt: skip
+            dataclasses.replace(
+                PPIAG2DOFLA(),
+                trajectory_accel_mm_s2=two_dof_accel(share=share),
+                landing_offset_mm=offset,
+                landing_tau_s=tau,
+                trajectory_zoh=zoh,
+            )  # fmt: skip
             for zoh in (False, True)
         ]
         print(f"| {share} | {offset * 1e3:g} µm, {tau * 1e3:g} ms | {cell(made[0])} | {cell(made[1])} |", flush=True)
