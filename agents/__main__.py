@@ -380,7 +380,8 @@ def build_parser() -> argparse.ArgumentParser:
         help="policy search: CMA-ES over the parameters of the 2-DOF look-ahead / delay-test structure",
         description="Runs the recipe of the shipped search-la-dd for each --seeds (its CMA-ES seed and training "
         "draws; never the benchmark's seed 0): CMA-ES over the 15 parameters of P-PI-AG-2DOF-ID-DD with a "
-        "trajectory look-ahead (the identified inertia fed forward, the Coulomb term nominal), scored on training "
+        "trajectory look-ahead and the sampled-exact trajectory (the identified inertia fed forward, the Coulomb "
+        "term nominal), scored on training "
         "draws by the parts of the half-gap bar, the 10 best points "
         "re-scored on validation draws. Each seed writes OUT/search-seed<k>/config.json (about 10 min on two "
         "cores), which agents evaluate, compare and ship take like a trained run; a seed whose folder holds a "
