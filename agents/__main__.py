@@ -373,7 +373,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_ray_args(u)
     u.set_defaults(func=cmd_tune)
 
-    from .policy_search import DRAWS, SHIPPED, STARTS
+    from .policy_search import DRAWS, SHIPPED, START_ZOH, STARTS
 
     r = sub.add_parser(
         "search",
@@ -428,7 +428,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument(
         "--start", choices=sorted(STARTS), default=SHIPPED.start,
         help="the search's start point (agents.policy_search.STARTS; la: P-PI-AG-2DOF-LA's trajectory and landing "
-        f"with the delay-safe loop's; zoh: share 0.8 and a 3 µm landing, for --zoh; default {SHIPPED.start})",
+        f"with the delay-safe loop's; zoh: share {START_ZOH['share']:g} and a "
+        f"{START_ZOH['landing_offset_mm'] * 1e3:g} µm landing, for --zoh; default {SHIPPED.start})",
     )  # fmt: skip
     r.add_argument(
         "--table-suites", type=parse_suites, default=["settle", "robust", "duty", "paper"],

@@ -56,7 +56,7 @@ START = {
 }  # fmt: skip
 # the sampled-exact trajectory's start: it tracks the trajectory exactly, so it brakes at a higher share
 # without the lead that overshoots, and lands from nearer the target (the lowest summed training cost
-# over recipe seeds 0-4 of shares 0.7-0.85 and three landings at the start, docs/agents.md)
+# over recipe seeds 0-4 of shares 0.7-0.85 and three landings at the start: docs/experiments/zoh_start_scan.py)
 START_ZOH = {**START, "share": 0.8, "landing_offset_mm": 0.003, "landing_tau_s": 0.006}
 STARTS = {"la": START, "zoh": START_ZOH}
 BEHIND_PER_MS = 60.0  # cost per ms by which a median or p90 is slower than the best 2-DOF baseline's

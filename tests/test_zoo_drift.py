@@ -182,7 +182,7 @@ def test_shipped_search_command_still_reproduces_the_searched_controller(model_d
     assert args.command == "search" and args.seeds == [cfg["recipe_seed"]]
     recipe = search_recipe(args)
     # a field the recipe gained after the search ran is at its default there (the default adds nothing),
-    # but for one whose default changed what a search does (BEFORE_FIELD: the portable sampling)
+    # but for one whose default changed what a search does (BEFORE_FIELD: the portable sampling, the start)
     before = {**type(recipe)._field_defaults, **BEFORE_FIELD}
     assert {k: cfg.get(k, before[k]) for k in recipe._fields} == recipe._asdict()
     made = controller(cfg["parameters"], zoh=recipe.zoh, brake_plan=recipe.brake_plan, coulomb=recipe.coulomb)
