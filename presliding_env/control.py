@@ -321,6 +321,13 @@ def controller_step(s, p, x_ref: float, u_residual: float) -> float:
                 fc = s[L.ID_FC]
         x_ref, w_ff, a_ff, ref_moving = trajectory_step(s, p, x_ref)  # ref_moving: rule 2 applies
         u_ff = jm * a_ff + p[L.FF_C] * w_ff + fc * detmath.tanh(w_ff)
+    gain = 1.0  # the velocity loop's gain scale
+    if safe and p[L.DD_SCHED] != 0.0:  # the inertia the feed-forward takes over the FFFO's nominal one
+        jm = p[L.FF_M]
+        if p[L.ID_ON] != 0.0:  # the identification goes on
+            identify_step(s, p)
+            jm = s[L.ID_J]
+        gain = max(1.0, jm / p[L.NOM_M])
     e = x_ref - s[L.X_MEAS]
     holding = x_ref == s[L.X_REF_PREV]  # the (trajectory's) reference did not move since the last period
     u_base = 0.0
@@ -339,7 +346,7 @@ def controller_step(s, p, x_ref: float, u_residual: float) -> float:
             v_clipped = True
         s[L.V_CMD] = v_cmd
         ev = v_cmd - s[L.V_MEAS]
-        u_base = (p[L.DD_KP] if safe else p[L.KP]) * ev + s[L.INT_V]
+        u_base = gain * (p[L.DD_KP] if safe else p[L.KP]) * ev + s[L.INT_V]
         if ctrl == L.CTRL_FFFO and (safe or not fallback):
             fhat = fffo_step(s, p, v_cmd, p[L.DD_TAU] if safe else p[L.NOM_F_TAU])
             if not (safe and holding and abs(e) < p[L.DD_DEADBAND]):  # outside the deadband
@@ -366,7 +373,7 @@ def controller_step(s, p, x_ref: float, u_residual: float) -> float:
     if ctrl != L.CTRL_NONE:
         aw = p[L.ANTIWINDUP] != 0.0
         if not (aw and saturated and ev * u > 0.0):
-            s[L.INT_V] += p[L.KI] * ev * ts
+            s[L.INT_V] += gain * p[L.KI] * ev * ts
         if ctrl == L.CTRL_PIPI and holding and not (aw and (v_clipped or saturated) and e * u > 0.0):
             s[L.INT_X] += p[L.IGAIN] * e * ts
     if fallback:
@@ -518,6 +525,12 @@ class Controller:
         "gap and back", "mm", low=0, high=1,
     )  # fmt: skip
 
+    delay_safe_inertia_schedule: bool = param(
+        False, "... its velocity loop's kp and ki scale with the feed-forward's inertia (identified, with "
+        "identify_inertia on, which then goes on in it; else ff_inertia) over the FFFO's nominal_inertia, where "
+        "that is above 1",
+    )  # fmt: skip
+
     def __post_init__(self) -> None:
         validate_fields(self)
         if self.delay_fallback and (self.kind != L.CTRL_FFFO or self.ff_inertia <= 0.0):
@@ -525,6 +538,11 @@ class Controller:
                 f"{type(self).__name__}.delay_fallback=True needs the FFFO (its delay-safe loop; a p-pi-fffo "
                 f"controller) and ff_inertia > 0 (the undelayed response it compares with); got "
                 f"controller {self.name!r} and ff_inertia={self.ff_inertia!r}"
+            )
+        if self.delay_safe_inertia_schedule and not self.delay_fallback:
+            raise ValueError(
+                f"{type(self).__name__}.delay_safe_inertia_schedule=True needs delay_fallback=True (the delay-safe "
+                "loop it schedules)"
             )
         if self.identify_inertia and (self.trajectory_accel_mm_s2 <= 0.0 or self.ff_inertia <= 0.0):
             raise ValueError(

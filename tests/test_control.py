@@ -282,6 +282,64 @@ def test_the_delay_safe_fffo_deadband_leaves_an_undelayed_run_unchanged():
     np.testing.assert_array_equal(*runs)
 
 
+@pytest.mark.parametrize(("scale", "acts"), [(1.2, True), (0.8, False)])
+def test_the_delay_safe_inertia_schedule_raises_the_gains_only_on_a_heavier_delayed_axis(scale, acts):
+    """``delay_safe_inertia_schedule``: the delay-safe loop goes on identifying the inertia and
+    scales its velocity loop's kp and ki by identified / nominal where that is above 1.  On a
+    25.7 mm move of a delayed two-mass axis the estimate lands within 7 % of the axis' own
+    inertia (measured: 1.17× on the ×1.2 axis, 0.79× on the ×0.8 one); the torques then
+    differ from the unscheduled loop's on the heavier axis and match bit for bit on the
+    lighter one (no gain below 1)."""
+    axis = pe.AxisParams(motor_inertia=1.5e-5 * scale, table_inertia=1.6e-5 * scale)
+    ref = pe.settling_move(25.7, start_mm=100.0, hold_s=0.3)
+    runs = {}
+    for schedule in (False, True):
+        ctrl = {"controller": "p-pi-ag-2dof-id-dd", "delay_safe_inertia_schedule": schedule}
+        runs[schedule] = pe.simulate(ref, ctrl, axis=axis, friction="2sep", sensors=pe.SensorParams(delay_steps=1))
+    on = runs[True]
+    assert on.final_state[L.DD_MODE] == 2.0  # the delay was read: the delay-safe loop ran
+    assert on.final_state[L.ID_J] == pytest.approx(axis.total_inertia, rel=0.07)
+    assert np.array_equal(runs[False].torque_nm, on.torque_nm) is not acts
+
+
+def test_the_delay_safe_inertia_schedule_leaves_an_undelayed_run_unchanged():
+    """The schedule acts in the delay-safe loop only: without a delay, on the heavier axis, the
+    torques match bit for bit."""
+    axis = pe.AxisParams(motor_inertia=1.5e-5 * 1.2, table_inertia=1.6e-5 * 1.2)
+    ref = pe.settling_move(25.7, start_mm=100.0, hold_s=0.1)
+    runs = [
+        pe.simulate(ref, {"controller": "p-pi-ag-2dof-id-dd", "delay_safe_inertia_schedule": s}, axis=axis,
+                    friction="2sep").torque_nm
+        for s in (False, True)
+    ]  # fmt: skip
+    np.testing.assert_array_equal(*runs)
+
+
+def test_the_delay_safe_inertia_schedule_needs_the_delay_fallback():
+    spec = {"controller": "p-pi-ag-2dof-id-dd", "delay_safe_inertia_schedule": True, "delay_fallback": False}
+    with pytest.raises(ValueError, match="delay_safe_inertia_schedule"):
+        pe.make_controller(spec)
+
+
+def test_without_identification_the_delay_safe_schedule_scales_by_the_feed_forward_inertia():
+    """With ``identify_inertia`` off the schedule takes ``ff_inertia`` over the FFFO's nominal
+    inertia: set to a delayed ×1.2 axis' own inertia (what a drive told its load would use),
+    the torques differ from the unscheduled loop's; left at the nominal, they match."""
+    axis = pe.AxisParams(motor_inertia=1.5e-5 * 1.2, table_inertia=1.6e-5 * 1.2)
+    ref = pe.settling_move(25.7, start_mm=100.0, hold_s=0.2)
+    base = {"controller": "p-pi-ag-2dof-id-dd", "identify_inertia": False}
+
+    def torque(**extra):
+        tr = pe.simulate(ref, {**base, **extra}, axis=axis, friction="2sep", sensors=pe.SensorParams(delay_steps=1))
+        assert tr.final_state[L.DD_MODE] == 2.0
+        return tr.torque_nm
+
+    off = torque()
+    np.testing.assert_array_equal(off, torque(delay_safe_inertia_schedule=True))
+    told = {"ff_inertia": axis.total_inertia}
+    assert not np.array_equal(torque(**told), torque(**told, delay_safe_inertia_schedule=True))
+
+
 def test_the_delay_fallback_needs_the_fffo_and_a_feed_forward_inertia():
     with pytest.raises(ValueError, match="delay_fallback"):
         pe.make_controller({"controller": "p-pi-ag-2dof-id", "delay_fallback": True})
