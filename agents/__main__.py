@@ -204,6 +204,7 @@ def search_recipe(args: argparse.Namespace) -> Recipe:
         portable=args.portable,
         zoh=args.zoh,
         start=args.start,
+        schedule=args.schedule,
     )
 
 
@@ -430,6 +431,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="the search's start point (agents.policy_search.STARTS; la: P-PI-AG-2DOF-LA's trajectory and landing "
         f"with the delay-safe loop's; zoh: share {START_ZOH['share']:g} and a "
         f"{START_ZOH['landing_offset_mm'] * 1e3:g} µm landing, for --zoh; default {SHIPPED.start})",
+    )  # fmt: skip
+    r.add_argument(
+        "--schedule", action=argparse.BooleanOptionalAction, default=SHIPPED.schedule,
+        help="the delay-safe loop goes on identifying the inertia and scales its velocity loop's kp and ki by the "
+        "identified over the nominal inertia where that is above 1 (delay_safe_inertia_schedule; default "
+        f"{'on' if SHIPPED.schedule else 'off'}, the shipped recipe)",
     )  # fmt: skip
     r.add_argument(
         "--table-suites", type=parse_suites, default=["settle", "robust", "duty", "paper"],

@@ -81,12 +81,13 @@ class Recipe(NamedTuple):
     guard: bool = False  # search the braking guard's trip (brake_guard_share; needs brake_plan)
     portable: bool = True  # candidates the same on any CPU (cma_minimise's ``portable``)
     start: str = "zoh"  # the search's start point, STARTS[start]
+    schedule: bool = True  # the delay-safe loop's velocity gains scheduled on the identified inertia
 
 
 # what a run that recorded no such field ran with, for a field whose default changed what a search does
 # (a field missing elsewhere is at its default, which adds nothing): runs before the portable sampling,
-# and before the named starts (they started at START)
-BEFORE_FIELD = {"portable": False, "start": "la"}
+# before the named starts (they started at START), and before the delay-safe loop's inertia schedule
+BEFORE_FIELD = {"portable": False, "start": "la", "schedule": False}
 SHIPPED = Recipe()  # the recipe of the shipped `search-la-dd` (``python -m agents search``'s defaults)
 
 
@@ -184,7 +185,9 @@ def cma_minimise(
     return best
 
 
-def controller(d: dict[str, float], zoh: bool = False, brake_plan: bool = False, coulomb: bool = True) -> PPIAG2DOFIDDD:
+def controller(
+    d: dict[str, float], zoh: bool = False, brake_plan: bool = False, coulomb: bool = True, schedule: bool = False
+) -> PPIAG2DOFIDDD:
     """The structure at one point of the search space (without ``identify_prior_samples``
     in it: no online identification; with ``preview_share``: the braking floor onto the
     look-ahead as that share; ``zoh``: the sampled-exact trajectory, ``trajectory_zoh``;
@@ -196,6 +199,8 @@ def controller(d: dict[str, float], zoh: bool = False, brake_plan: bool = False,
         rest["trajectory_zoh"] = True
     if brake_plan:
         rest["trajectory_brake_plan"] = True
+    if schedule:
+        rest["delay_safe_inertia_schedule"] = True
     if "preview_share" in d:
         rest["trajectory_preview_accel_mm_s2"] = two_dof_accel(share=d["preview_share"])
     return dataclasses.replace(
@@ -410,7 +415,9 @@ def _search(seed: int, recipe: Recipe, evaluator: Evaluator) -> dict[str, Any]:
     space = space + [DEADBAND] if recipe.deadband else space
     space = space + [GUARD] if recipe.guard else space
     start = {name: STARTS[recipe.start][name] for name, *_ in space}
-    make = functools.partial(controller, zoh=recipe.zoh, brake_plan=recipe.brake_plan, coulomb=recipe.coulomb)
+    make = functools.partial(
+        controller, zoh=recipe.zoh, brake_plan=recipe.brake_plan, coulomb=recipe.coulomb, schedule=recipe.schedule
+    )
     score, baselines = scorer(training, recipe.draws, recipe.behind_per_ms, recipe.hinge, evaluator, recipe.margin_mm)
     for name in [n for n in ("p-pi-fffo", "p-pi-ag-2dof-la", "p-pi-ag-2dof-id-dd") if n in baselines]:
         print(f"{name:20s} {row(baselines[name])}  cost {score(baselines[name]):.1f}", flush=True)

@@ -132,6 +132,7 @@ def test_cli_help_bad_argument_missing_model(capsys):
     assert (other.zoh, other.start) == (False, "la")
     other = search_recipe(build_parser().parse_args(["search", "--zoh", "--start", "zoh"]))
     assert (other.zoh, other.start) == (True, "zoh")
+    assert SHIPPED.schedule and not search_recipe(build_parser().parse_args(["search", "--no-schedule"])).schedule
     r = _cli("--help")  # and once as the command a user types
     assert r.returncode == 0 and "usage" in r.stdout
     r = _cli("train", "--algo", "dqn")

@@ -21,6 +21,8 @@ from agents.model_io import AgentLoadError, ControllerAgent, load_agent  # noqa:
 from presliding_env.benchmark import evaluate, summarize  # noqa: E402
 from presliding_env.control import PPIAG2DOFIDDD  # noqa: E402
 
+ROOT = Path(__file__).resolve().parents[1]
+
 
 def _summary(median=0.005, p90=0.01, settled=1.0, moves=10, breaks=0, ov=0.001, ov90=0.002):
     return {"median_settling_time_s": median, "p90_settling_time_s": p90, "fraction_settled": settled,
@@ -308,3 +310,32 @@ def test_the_portable_search_is_the_same_with_every_openblas_kernel():
                              text=True, check=True, timeout=300)  # fmt: skip
         runs[kernel] = out.stdout
     assert len(runs[""]) > 1000 and all(runs[k] == runs[""] for k in kernels)
+
+
+def test_the_shipped_search_schedules_its_delay_safe_gains_and_that_cuts_the_overshoot_on_heavier_plants():
+    """The shipped recipe runs the delay-safe loop's inertia schedule (``Recipe.schedule``), and
+    ``search-la-dd`` has it on.  On the delayed `robust` plants with 1.2× the inertia of the
+    reduced suites of training seeds 1100-1102 it is what keeps that controller's overshoot down
+    (measured: p90 170.5 → 45.7 µm, median 43.6 → 6.5 µm, every stop settled either way, median
+    45.5 → 34.2 ms)."""
+    from presliding_env.benchmark import make_suite
+    from presliding_env.params import AxisParams
+
+    assert ps.SHIPPED.schedule
+    shipped = json.loads((ROOT / "agents" / "zoo" / "search-la-dd" / "config.json").read_text())["controller"]
+    assert shipped["delay_safe_inertia_schedule"] is True
+    j0 = AxisParams().total_inertia
+    heavy = [
+        sc
+        for seed in (1100, 1101, 1102)
+        for sc in make_suite("robust", seed, "reduced")
+        if sc.sensors.delay_steps == 1 and sc.axis.total_inertia > 1.1 * j0
+    ]
+    assert len(heavy) >= 6
+    on, off = (
+        summarize(evaluate({**shipped, "delay_safe_inertia_schedule": s}, heavy, seeds=[0]))[0] for s in (True, False)
+    )
+    assert on["fraction_settled"] == off["fraction_settled"] == 1.0
+    assert on["p90_overshoot_mm"] <= 0.5 * off["p90_overshoot_mm"]
+    assert on["median_overshoot_mm"] <= 0.5 * off["median_overshoot_mm"]
+    assert on["median_settling_time_s"] <= off["median_settling_time_s"]

@@ -185,5 +185,6 @@ def test_shipped_search_command_still_reproduces_the_searched_controller(model_d
     # but for one whose default changed what a search does (BEFORE_FIELD: the portable sampling, the start)
     before = {**type(recipe)._field_defaults, **BEFORE_FIELD}
     assert {k: cfg.get(k, before[k]) for k in recipe._fields} == recipe._asdict()
-    made = controller(cfg["parameters"], zoh=recipe.zoh, brake_plan=recipe.brake_plan, coulomb=recipe.coulomb)
+    options = {k: getattr(recipe, k) for k in ("zoh", "brake_plan", "coulomb", "schedule")}
+    made = controller(cfg["parameters"], **options)
     assert made == make_controller(cfg["controller"])
