@@ -409,35 +409,35 @@ def build_parser() -> argparse.ArgumentParser:
         help="charge the bar's hard figures (largest overrun and motion before the start, p90 overshoot) "
         f"from UM µm inside their limits, 0 to the band (default {SHIPPED.margin_mm * 1e3:g}, the shipped recipe)",
     )  # fmt: skip
-    r.add_argument(
-        "--guard", action=argparse.BooleanOptionalAction, default=SHIPPED.guard,
-        help="search the braking guard's trip too (brake_guard_share: while the reference moves, an axis that needs "
-        f"more than that share of the torque limit to stop at the stopped look-ahead point brakes as it needs; "
-        f"default {'on' if SHIPPED.guard else 'off'}, the shipped recipe)",
-    )  # fmt: skip
-    r.add_argument(
-        "--portable", action=argparse.BooleanOptionalAction, default=SHIPPED.portable,
-        help="draw CMA-ES's candidates through its covariance's symmetric square root and round them, so the "
-        "search is the same on any CPU; --no-portable: the cmaes package's own sampling, whose path depends on "
-        f"the CPU's BLAS kernel (default {'on' if SHIPPED.portable else 'off'}, the shipped recipe)",
-    )  # fmt: skip
-    r.add_argument(
-        "--zoh", action=argparse.BooleanOptionalAction, default=SHIPPED.zoh,
-        help="the sampled-exact trajectory (trajectory_zoh: it advances as the plant under the held torque does; "
-        f"default {'on' if SHIPPED.zoh else 'off'}, the shipped recipe)",
-    )  # fmt: skip
+
+    def switch(name: str, help_: str) -> None:  # a Recipe field that is on or off, at the shipped recipe's
+        on = getattr(SHIPPED, name)
+        r.add_argument(f"--{name}", action=argparse.BooleanOptionalAction, default=on,
+                       help=f"{help_}; {'on' if on else 'off'} by default, as in the shipped recipe")  # fmt: skip
+
+    switch(
+        "guard",
+        "search the braking guard's trip too (brake_guard_share: while the reference moves, an axis that "
+        "needs more than that share of the torque limit to stop at the stopped look-ahead point brakes as it needs)",
+    )
+    switch(
+        "portable",
+        "draw CMA-ES's candidates through its covariance's symmetric square root and round them, so "
+        "the search is the same on any CPU; --no-portable: the cmaes package's own sampling, whose path depends on "
+        "the CPU's BLAS kernel",
+    )
+    switch("zoh", "the sampled-exact trajectory (trajectory_zoh: it advances as the plant under the held torque does)")
     r.add_argument(
         "--start", choices=sorted(STARTS), default=SHIPPED.start,
         help="the search's start point (agents.policy_search.STARTS; la: P-PI-AG-2DOF-LA's trajectory and landing "
         f"with the delay-safe loop's; zoh: share {START_ZOH['share']:g} and a "
         f"{START_ZOH['landing_offset_mm'] * 1e3:g} µm landing, for --zoh; default {SHIPPED.start})",
     )  # fmt: skip
-    r.add_argument(
-        "--schedule", action=argparse.BooleanOptionalAction, default=SHIPPED.schedule,
-        help="the delay-safe loop goes on identifying the inertia and scales its velocity loop's kp and ki by the "
-        "identified over the nominal inertia where that is above 1 (delay_safe_inertia_schedule; default "
-        f"{'on' if SHIPPED.schedule else 'off'}, the shipped recipe)",
-    )  # fmt: skip
+    switch(
+        "schedule",
+        "the delay-safe loop goes on identifying the inertia and scales its velocity loop's kp and ki "
+        "by the identified over the nominal inertia where that is above 1 (delay_safe_inertia_schedule)",
+    )
     r.add_argument(
         "--table-suites", type=parse_suites, default=["settle", "robust", "duty", "paper"],
         help="suites of the per-seed table printed at the end (default: all four)",
