@@ -213,6 +213,14 @@ def controller(
     )
 
 
+def recipe_controller(recipe: Recipe) -> Callable[[dict[str, float]], PPIAG2DOFIDDD]:
+    """The structure a recipe searches, as a function of a point: :func:`controller` with the
+    recipe's options."""
+    return functools.partial(
+        controller, zoh=recipe.zoh, brake_plan=recipe.brake_plan, coulomb=recipe.coulomb, schedule=recipe.schedule
+    )
+
+
 # -- training draws and the cost ----------------------------------------------------------
 class Draws(NamedTuple):
     """Training draws per suite as (seed index, size) pairs (recipe seed k uses seeds base +
@@ -415,9 +423,7 @@ def _search(seed: int, recipe: Recipe, evaluator: Evaluator) -> dict[str, Any]:
     space = space + [DEADBAND] if recipe.deadband else space
     space = space + [GUARD] if recipe.guard else space
     start = {name: STARTS[recipe.start][name] for name, *_ in space}
-    make = functools.partial(
-        controller, zoh=recipe.zoh, brake_plan=recipe.brake_plan, coulomb=recipe.coulomb, schedule=recipe.schedule
-    )
+    make = recipe_controller(recipe)
     score, baselines = scorer(training, recipe.draws, recipe.behind_per_ms, recipe.hinge, evaluator, recipe.margin_mm)
     for name in [n for n in ("p-pi-fffo", "p-pi-ag-2dof-la", "p-pi-ag-2dof-id-dd") if n in baselines]:
         print(f"{name:20s} {row(baselines[name])}  cost {score(baselines[name]):.1f}", flush=True)

@@ -322,8 +322,7 @@ def controller_step(s, p, x_ref: float, u_residual: float) -> float:
         x_ref, w_ff, a_ff, ref_moving = trajectory_step(s, p, x_ref)  # ref_moving: rule 2 applies
         u_ff = jm * a_ff + p[L.FF_C] * w_ff + fc * detmath.tanh(w_ff)
     gain = 1.0  # the velocity loop's gain scale
-    if safe and p[L.DD_SCHED] != 0.0:  # the inertia the feed-forward takes over the FFFO's nominal one
-        jm = p[L.FF_M]
+    if safe and p[L.DD_SCHED] != 0.0:  # the feed-forward's inertia (jm: FF_M so far) over the FFFO's nominal one
         if p[L.ID_ON] != 0.0:  # the identification goes on
             identify_step(s, p)
             jm = s[L.ID_J]

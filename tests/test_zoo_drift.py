@@ -173,7 +173,7 @@ def test_shipped_search_command_still_reproduces_the_searched_controller(model_d
     import shlex
 
     from agents.__main__ import build_parser, search_recipe
-    from agents.policy_search import BEFORE_FIELD, controller
+    from agents.policy_search import BEFORE_FIELD, recipe_controller
     from presliding_env.control import make_controller
 
     cfg = json.loads((model_dir / "config.json").read_text())
@@ -182,9 +182,9 @@ def test_shipped_search_command_still_reproduces_the_searched_controller(model_d
     assert args.command == "search" and args.seeds == [cfg["recipe_seed"]]
     recipe = search_recipe(args)
     # a field the recipe gained after the search ran is at its default there (the default adds nothing),
-    # but for one whose default changed what a search does (BEFORE_FIELD: the portable sampling, the start)
+    # but for one whose default changed what a search does (BEFORE_FIELD: the portable sampling, the start and
+    # the schedule)
     before = {**type(recipe)._field_defaults, **BEFORE_FIELD}
     assert {k: cfg.get(k, before[k]) for k in recipe._fields} == recipe._asdict()
-    options = {k: getattr(recipe, k) for k in ("zoh", "brake_plan", "coulomb", "schedule")}
-    made = controller(cfg["parameters"], **options)
+    made = recipe_controller(recipe)(cfg["parameters"])
     assert made == make_controller(cfg["controller"])

@@ -43,7 +43,7 @@ HEAVY = 1.1  # "1.2x the inertia": the plants whose inertia is above this many t
 
 
 def make(point: dict[str, float], schedule: bool):
-    return ps.controller(point, zoh=True, brake_plan=True, coulomb=False, schedule=schedule)
+    return ps.recipe_controller(ps.SHIPPED._replace(schedule=schedule))(point)
 
 
 def plants_table() -> None:
