@@ -205,6 +205,7 @@ def search_recipe(args: argparse.Namespace) -> Recipe:
         zoh=args.zoh,
         start=args.start,
         schedule=args.schedule,
+        validation_sets=args.validation_sets,
     )
 
 
@@ -438,6 +439,11 @@ def build_parser() -> argparse.ArgumentParser:
         "the delay-safe loop goes on identifying the inertia and scales its velocity loop's kp and ki "
         "by the identified over the nominal inertia where that is above 1 (delay_safe_inertia_schedule)",
     )
+    r.add_argument(
+        "--validation-sets", type=int, choices=range(1, 5), default=SHIPPED.validation_sets, metavar="N",
+        help="sets of validation draws (1-4, each like the training draws, on seeds 200, 400, ... higher) that the "
+        f"points of lowest training cost are scored on before one is kept (default {SHIPPED.validation_sets})",
+    )  # fmt: skip
     r.add_argument(
         "--table-suites", type=parse_suites, default=["settle", "robust", "duty", "paper"],
         help="suites of the per-seed table printed at the end (default: all four)",

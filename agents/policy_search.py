@@ -73,6 +73,7 @@ class Recipe(NamedTuple):
     zoh: bool = True  # the sampled-exact trajectory
     draws: str = "wide"
     validate: int = 10  # the points of lowest training cost re-scored on validation draws
+    validation_sets: int = 1  # how many sets of validation draws (each like the training draws) they are scored on
     generations: int = 10
     population: int = 12
     behind_per_ms: float = BEHIND_PER_MS
@@ -261,6 +262,17 @@ def training_draws(draws: str, recipe_seed: int, offset: int = 0) -> dict[str, l
     return {s: [(first + i, size) for i, size in pairs] for s, pairs in d.suites.items()}
 
 
+def validation_draws(draws: str, recipe_seed: int, sets: int = 1) -> dict[str, list[tuple[int, str]]]:
+    """Per suite, the (seed, size) pairs of ``sets`` sets of validation draws: the training draws
+    of recipe seed ``recipe_seed`` moved by 1, 2, ... times :data:`VALIDATION_OFFSET` (1300+,
+    1500+, 1700+ for ``wide``), pooled per suite."""
+    out: dict[str, list[tuple[int, str]]] = {}
+    for m in range(1, sets + 1):
+        for s, pairs in training_draws(draws, recipe_seed, m * VALIDATION_OFFSET).items():
+            out.setdefault(s, []).extend(pairs)
+    return out
+
+
 def summaries(ctrl: Any, draws: dict[str, list[tuple[int, str]]]) -> dict[str, dict]:
     return {
         s: summarize([r for seed, size in pairs for r in evaluate(ctrl, s, [seed], size=size)])[0]
@@ -397,10 +409,11 @@ def check_recipe(recipe: Recipe) -> None:
         raise ValueError("guard acts once the look-ahead point has stopped, which brake_plan tracks: needs brake_plan")
     if not isinstance(recipe.margin_mm, (int, float)) or not 0.0 <= recipe.margin_mm <= BAND_MM:
         raise ValueError(f"margin_mm={recipe.margin_mm!r} must be from 0 to the band, {BAND_MM} mm")
-    for name, low in (("generations", 1), ("population", 4), ("validate", 0)):  # cmaes: population >= 4
+    for name, low, high in (("generations", 1, 10_000), ("population", 4, 10_000), ("validate", 0, 10_000),
+                            ("validation_sets", 1, 4)):  # fmt: skip  # cmaes: population >= 4
         value = getattr(recipe, name)
-        if not isinstance(value, int) or not low <= value <= 10_000:
-            raise ValueError(f"{name}={value!r} must be a whole number from {low} to 10000")
+        if not isinstance(value, int) or isinstance(value, bool) or not low <= value <= high:
+            raise ValueError(f"{name}={value!r} must be a whole number from {low} to {high}")
 
 
 def search(seed: int, recipe: Recipe = SHIPPED, workers: int = 1) -> dict[str, Any]:
@@ -439,7 +452,7 @@ def _search(seed: int, recipe: Recipe, evaluator: Evaluator) -> dict[str, Any]:
                         describe=lambda summ: f"  {row(summ)}", archive=archive,
                         objective_many=objective_many, portable=recipe.portable)  # fmt: skip
     validation = select_on_validation(
-        archive, recipe.validate, training_draws(recipe.draws, seed, VALIDATION_OFFSET), recipe, make, evaluator
+        archive, recipe.validate, validation_draws(recipe.draws, seed, recipe.validation_sets), recipe, make, evaluator
     )
     if validation:
         best = min(validation, key=lambda v: v["training_cost"] + v["validation_cost"])["entry"]

@@ -133,6 +133,10 @@ def test_cli_help_bad_argument_missing_model(capsys):
     other = search_recipe(build_parser().parse_args(["search", "--zoh", "--start", "zoh"]))
     assert (other.zoh, other.start) == (True, "zoh")
     assert SHIPPED.schedule and not search_recipe(build_parser().parse_args(["search", "--no-schedule"])).schedule
+    assert search_recipe(build_parser().parse_args(["search", "--validation-sets", "2"])).validation_sets == 2
+    with pytest.raises(SystemExit) as exit_:
+        main(["search", "--validation-sets", "5"])
+    assert exit_.value.code == 2 and "--validation-sets: invalid choice: 5" in capsys.readouterr().err
     r = _cli("--help")  # and once as the command a user types
     assert r.returncode == 0 and "usage" in r.stdout
     r = _cli("train", "--algo", "dqn")

@@ -67,14 +67,19 @@ def test_the_margin_charges_the_hard_figures_from_inside_their_limits():
 
 @pytest.mark.parametrize("draws", sorted(ps.DRAWS))
 def test_training_and_validation_draws_never_touch_the_benchmark_or_the_held_out_draws(draws):
-    """Each recipe seed's training and validation seeds are its own (no two recipe seeds of 0-4
-    share one), and none is the benchmark's seed 0 or a held-out draw the recipes are chosen on."""
+    """Each recipe seed's training and validation seeds (all four validation sets) are its own (no
+    two recipe seeds of 0-4 share one), and none is the benchmark's seed 0 or a held-out draw the
+    recipes are chosen or reported on."""
     seen: set[int] = set()
     for k in range(5):
-        own = {sd for off in (0, ps.VALIDATION_OFFSET) for pairs in ps.training_draws(draws, k, off).values()
-               for sd, _ in pairs}  # fmt: skip
-        assert not own & seen and not own & {0, 1020, 1021}
+        validation = ps.validation_draws(draws, k, 4)
+        own = {sd for d in (ps.training_draws(draws, k), validation) for pairs in d.values() for sd, _ in pairs}
+        assert not own & seen and not own & {0, 1020, 1021, 1022, 1023}
         seen |= own
+        train = ps.training_draws(draws, k)
+        for s, pairs in validation.items():  # each set is the training draws moved by a multiple of the offset
+            assert pairs == [(sd + m * ps.VALIDATION_OFFSET, size) for m in (1, 2, 3, 4) for sd, size in train[s]]
+        assert ps.validation_draws(draws, k) == ps.training_draws(draws, k, ps.VALIDATION_OFFSET)
     if draws == "wider":  # one more `duty` and `robust` seed than the shipped draws
         wider, wide = ps.training_draws("wider", 0), ps.training_draws("wide", 0)
         assert [len(wider[s]) - len(wide[s]) for s in ps.SUITES] == [0, 1, 1, 0]
@@ -115,6 +120,9 @@ def test_bad_recipes_are_refused():
         ps.check_recipe(ps.SHIPPED._replace(generations=0))
     with pytest.raises(ValueError, match="population=3 must be a whole number from 4"):
         ps.check_recipe(ps.SHIPPED._replace(population=3))
+    for sets in (0, 5, True, 2.0):
+        with pytest.raises(ValueError, match=f"validation_sets={sets!r} must be a whole number from 1 to 4"):
+            ps.check_recipe(ps.SHIPPED._replace(validation_sets=sets))
     with pytest.raises(ValueError, match="start='nope' is unknown; choose one of 'la', 'zoh'"):
         ps.check_recipe(ps.SHIPPED._replace(start="nope"))
     with pytest.raises(ValueError, match="workers=0 must be a whole number from 1"):
