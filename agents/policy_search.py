@@ -89,6 +89,13 @@ class Recipe(NamedTuple):
 # (a field missing elsewhere is at its default, which adds nothing): runs before the portable sampling,
 # before the named starts (they started at START), and before the delay-safe loop's inertia schedule
 BEFORE_FIELD = {"portable": False, "start": "la", "schedule": False}
+
+
+def recorded_recipe(cfg: dict[str, Any]) -> dict[str, Any]:
+    """The recipe fields a run's ``config.json`` records, a field it lacks filled in with what the
+    search ran with then: the default, or :data:`BEFORE_FIELD` where the default changed since."""
+    before = {**Recipe._field_defaults, **BEFORE_FIELD}
+    return {k: cfg.get(k, before[k]) for k in Recipe._fields}
 SHIPPED = Recipe()  # the recipe of the shipped `search-la-dd` (``python -m agents search``'s defaults)
 
 

@@ -19,7 +19,7 @@ from presliding_env.benchmark import SUITES, summarize
 from .compare import ZOO_DIR, benchmark_records
 from .config import load_config
 from .model_io import CONFIG_FILE, CONTROLLER_KIND, VECNORM_FILE, ControllerAgent, find_model_file, load_agent
-from .policy_search import SHIPPED
+from .policy_search import SHIPPED, recorded_recipe
 
 
 def search_command(cfg: dict, name: str) -> str:
@@ -111,7 +111,8 @@ def ship(
 def _check_reproducible(run_dir: Path, cfg: dict) -> None:
     """A searched controller ships only if ``agents search`` reproduces it: the shipped recipe,
     but for the generations and population its command can set."""
-    differs = [k for k, v in SHIPPED._asdict().items() if k not in ("generations", "population") and cfg.get(k) != v]
+    recorded = recorded_recipe(cfg)
+    differs = [k for k, v in SHIPPED._asdict().items() if k not in ("generations", "population") and recorded[k] != v]
     if differs:
         raise ValueError(
             f"{run_dir} was searched with other settings than `agents search` runs ({', '.join(differs)}); "

@@ -209,7 +209,13 @@ def test_ship_of_a_search_run_writes_the_search_command(searched, tmp_path, monk
     cfg = json.loads((out / "config.json").read_text())
     shipped_like = tmp_path / "run" / "search-seed3"
     shipped_like.mkdir(parents=True)
-    (shipped_like / "config.json").write_text(json.dumps({**cfg, "draws": "wide", "validate": 10}))
+    recorded_before = {k: v for k, v in cfg.items() if k not in ("validation_sets", "schedule")}
+    (shipped_like / "config.json").write_text(json.dumps({**recorded_before, "draws": "wide", "validate": 10}))
+    with pytest.raises(ValueError, match=r"other settings than `agents search` runs \(schedule\)"):
+        zoo.ship(shipped_like, "searched", zoo=tmp_path / "zoo")  # recorded before the schedule: it ran without
+    # a run recorded before validation_sets ran with one set, the shipped recipe's: it ships
+    (shipped_like / "config.json").write_text(json.dumps({**recorded_before, "schedule": True, "draws": "wide",
+                                                          "validate": 10}))  # fmt: skip
     dest = zoo.ship(shipped_like, "searched", zoo=tmp_path / "zoo")
     assert calls == [(dest, "searched", (0,))]
     assert not (dest / "model.zip").exists() and json.loads((dest / "config.json").read_text())["name"] == "searched"

@@ -173,7 +173,7 @@ def test_shipped_search_command_still_reproduces_the_searched_controller(model_d
     import shlex
 
     from agents.__main__ import build_parser, search_recipe
-    from agents.policy_search import BEFORE_FIELD, recipe_controller
+    from agents.policy_search import recipe_controller, recorded_recipe
     from presliding_env.control import make_controller
 
     cfg = json.loads((model_dir / "config.json").read_text())
@@ -184,7 +184,6 @@ def test_shipped_search_command_still_reproduces_the_searched_controller(model_d
     # a field the recipe gained after the search ran is at its default there (the default adds nothing),
     # but for one whose default changed what a search does (BEFORE_FIELD: the portable sampling, the start and
     # the schedule)
-    before = {**type(recipe)._field_defaults, **BEFORE_FIELD}
-    assert {k: cfg.get(k, before[k]) for k in recipe._fields} == recipe._asdict()
+    assert recorded_recipe(cfg) == recipe._asdict()
     made = recipe_controller(recipe)(cfg["parameters"])
     assert made == make_controller(cfg["controller"])
