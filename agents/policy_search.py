@@ -96,6 +96,8 @@ def recorded_recipe(cfg: dict[str, Any]) -> dict[str, Any]:
     search ran with then: the default, or :data:`BEFORE_FIELD` where the default changed since."""
     before = {**Recipe._field_defaults, **BEFORE_FIELD}
     return {k: cfg.get(k, before[k]) for k in Recipe._fields}
+
+
 SHIPPED = Recipe()  # the recipe of the shipped `search-la-dd` (``python -m agents search``'s defaults)
 
 
