@@ -375,7 +375,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_ray_args(u)
     u.set_defaults(func=cmd_tune)
 
-    from .policy_search import DRAWS, SHIPPED, START_ZOH, STARTS
+    from .policy_search import DRAWS, MAX_VALIDATION_SETS, SHIPPED, START_ZOH, STARTS
 
     r = sub.add_parser(
         "search",
@@ -440,9 +440,10 @@ def build_parser() -> argparse.ArgumentParser:
         "by the identified over the nominal inertia where that is above 1 (delay_safe_inertia_schedule)",
     )
     r.add_argument(
-        "--validation-sets", type=int, choices=range(1, 5), default=SHIPPED.validation_sets, metavar="N",
-        help="sets of validation draws (1-4, each like the training draws, on seeds 200, 400, ... higher) that the "
-        f"points of lowest training cost are scored on before one is kept (default {SHIPPED.validation_sets})",
+        "--validation-sets", type=int, choices=range(1, MAX_VALIDATION_SETS + 1), default=SHIPPED.validation_sets,
+        metavar="N", help=f"sets of validation draws (1-{MAX_VALIDATION_SETS}, each like the training draws, on seeds "
+        "200, 400, ... higher) that the points of lowest training cost are scored on before one is kept "
+        f"(default {SHIPPED.validation_sets})",
     )  # fmt: skip
     r.add_argument(
         "--table-suites", type=parse_suites, default=["settle", "robust", "duty", "paper"],

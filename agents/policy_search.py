@@ -261,6 +261,7 @@ DRAWS = {
     }, 100.0, 100.0),
 }  # fmt: skip
 VALIDATION_OFFSET = 200  # validation: the same draws on seeds this much higher (1300+ for wide, 1200+ for pair)
+MAX_VALIDATION_SETS = 4  # Recipe.validation_sets: at most this many such sets (200, 400, ... higher)
 
 
 def training_draws(draws: str, recipe_seed: int, offset: int = 0) -> dict[str, list[tuple[int, str]]]:
@@ -419,7 +420,7 @@ def check_recipe(recipe: Recipe) -> None:
     if not isinstance(recipe.margin_mm, (int, float)) or not 0.0 <= recipe.margin_mm <= BAND_MM:
         raise ValueError(f"margin_mm={recipe.margin_mm!r} must be from 0 to the band, {BAND_MM} mm")
     for name, low, high in (("generations", 1, 10_000), ("population", 4, 10_000), ("validate", 0, 10_000),
-                            ("validation_sets", 1, 4)):  # fmt: skip  # cmaes: population >= 4
+                            ("validation_sets", 1, MAX_VALIDATION_SETS)):  # fmt: skip  # cmaes: population >= 4
         value = getattr(recipe, name)
         if not isinstance(value, int) or isinstance(value, bool) or not low <= value <= high:
             raise ValueError(f"{name}={value!r} must be a whole number from {low} to {high}")

@@ -42,6 +42,21 @@ PREVIOUS = {
 HEAVY = 1.1  # "1.2x the inertia": the plants whose inertia is above this many times the nominal
 
 
+def scenario_of(record: dict) -> str:
+    """The scenario a record belongs to (a `duty` record is one stop, named after its cycle)."""
+    return record["scenario"].rsplit("/move", 1)[0]
+
+
+def scaled_by_own_inertia(spec: dict, axis: AxisParams, power: float = 1.0, floor: bool = True) -> dict:
+    """``spec`` (a controller's ``to_dict``) with its delay-safe kp and ki multiplied by
+    (J/J_nominal)^power of the plant's own inertia J (privileged), at least 1 with ``floor``,
+    and the identified schedule off."""
+    ratio = axis.total_inertia / AxisParams().total_inertia
+    f = (max(1.0, ratio) if floor else ratio) ** power
+    return {**spec, "delay_safe_inertia_schedule": False, "delay_safe_kp": spec["delay_safe_kp"] * f,
+            "ki": spec["ki"] * f}  # fmt: skip
+
+
 def make(point: dict[str, float], schedule: bool):
     return ps.recipe_controller(ps.SHIPPED._replace(schedule=schedule))(point)
 
@@ -57,15 +72,11 @@ def plants_table() -> None:
         for k in (0, 1, 2):
             recs = []
             for sc in scs:  # privileged: each plant's own inertia
-                f = max(1.0, sc.axis.total_inertia / j0) ** k
-                spec = {**base, "delay_safe_kp": base["delay_safe_kp"] * f, "ki": base["ki"] * f}
-                recs += evaluate(spec, [sc], seeds=[0])
+                recs += evaluate(scaled_by_own_inertia(base, sc.axis, k), [sc], seeds=[0])
             rows[f"× max(1, J/J_nominal)^{k}, the plant's own J"] = recs
         recs = []
         for sc in scs:  # privileged, and scaled down on the lighter plants too
-            f = sc.axis.total_inertia / j0
-            spec = {**base, "delay_safe_kp": base["delay_safe_kp"] * f, "ki": base["ki"] * f}
-            recs += evaluate(spec, [sc], seeds=[0])
+            recs += evaluate(scaled_by_own_inertia(base, sc.axis, floor=False), [sc], seeds=[0])
         rows["× J/J_nominal, the plant's own J (no floor at 1)"] = recs
         scheduled = evaluate(make(PREVIOUS, True), scs, seeds=[0])
         rows["× max(1, identified/nominal), `delay_safe_inertia_schedule`"] = scheduled
@@ -74,7 +85,7 @@ def plants_table() -> None:
             rows[f"P-PI-AG-2DOF-ID-DD, schedule {'on' if schedule else 'off'}"] = evaluate(spec, scs, seeds=[0])
         heavy_names = {sc.name for sc in scs if sc.axis.total_inertia / j0 > HEAVY}
         for label, recs in rows.items():  # a record is one stop, named after its scenario
-            heavy = [r for r in recs if r["scenario"].rsplit("/move", 1)[0] in heavy_names]
+            heavy = [r for r in recs if scenario_of(r) in heavy_names]
             print(f"| {label} | `{suite}` | {cell_of(recs)} | {cell_of(heavy)} |", flush=True)
 
 

@@ -9,7 +9,7 @@ Per run folder (a searched controller's ``config.json``; default the shipped
 ``agents/zoo/search-la-dd``): the stops that miss, then, over the stops of the delayed cycles
 that hold a miss, how many stay unsettled with the identified schedule (as searched) and with the
 delay-safe kp and ki multiplied by max(1, J/J_nominal)^k of the plant's own J instead (k = 1, 2;
-the schedule off, as in docs/experiments/delay_safe_schedule.py). About 10 s per run folder.
+the schedule off: ``delay_safe_schedule.scaled_by_own_inertia``). About 10 s per run folder.
 """
 
 from __future__ import annotations
@@ -18,13 +18,9 @@ import argparse
 import json
 from pathlib import Path
 
+from delay_safe_schedule import scaled_by_own_inertia, scenario_of
+
 from presliding_env.benchmark import evaluate, make_suite
-from presliding_env.params import AxisParams
-
-
-def cycle_of(record: dict) -> str:
-    """The scenario a `duty` record (one stop) belongs to."""
-    return record["scenario"].rsplit("/move", 1)[0]
 
 
 def miss(record: dict) -> str:
@@ -37,14 +33,13 @@ def main() -> None:
                     help="folders holding a searched controller's config.json")  # fmt: skip
     ap.add_argument("--seed", type=int, default=1020, help="the held-out draw (default 1020)")
     args = ap.parse_args()
-    j0 = AxisParams().total_inertia
     scenarios = {sc.name: sc for sc in make_suite("duty", args.seed)}
     for folder in args.runs:
         ctrl = json.loads((folder / "config.json").read_text())["controller"]
         records = evaluate(ctrl, "duty", [args.seed])
         bad = [r for r in records if not r["settled"] or not r["obeys_rules"]]
         print(f"{folder}: " + ("; ".join(f"{r['scenario']} {miss(r)}" for r in bad) or "no stop misses"))
-        delayed = sorted({cycle_of(r) for r in bad if scenarios[cycle_of(r)].sensors.delay_steps >= 1})
+        delayed = sorted({scenario_of(r) for r in bad if scenarios[scenario_of(r)].sensors.delay_steps >= 1})
         if not delayed:
             continue
         counts = []
@@ -52,13 +47,7 @@ def main() -> None:
             recs = []
             for name in delayed:
                 sc = scenarios[name]
-                f = max(1.0, sc.axis.total_inertia / j0) ** k
-                own = {
-                    "delay_safe_inertia_schedule": False,
-                    "delay_safe_kp": ctrl["delay_safe_kp"] * f,
-                    "ki": ctrl["ki"] * f,
-                }
-                spec = ctrl if k == 0 else {**ctrl, **own}
+                spec = ctrl if k == 0 else scaled_by_own_inertia(ctrl, sc.axis, k)
                 recs += evaluate(spec, [sc], seeds=[args.seed])
             counts.append(f"{label} {sum(not r['settled'] for r in recs)} of {len(recs)}")
         print(f"  unsettled over the stops of {', '.join(n.split('/')[1] for n in delayed)}: " + ", ".join(counts))
