@@ -206,6 +206,7 @@ def search_recipe(args: argparse.Namespace) -> Recipe:
         start=args.start,
         schedule=args.schedule,
         validation_sets=args.validation_sets,
+        velocity_ff=args.velocity_ff,
     )
 
 
@@ -375,7 +376,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_ray_args(u)
     u.set_defaults(func=cmd_tune)
 
-    from .policy_search import DRAWS, MAX_VALIDATION_SETS, SHIPPED, START_ZOH, STARTS
+    from .policy_search import DRAWS, MAX_VALIDATION_SETS, SHIPPED, START, START_ZOH, STARTS, VELOCITY_FF
 
     r = sub.add_parser(
         "search",
@@ -413,7 +414,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     def switch(name: str, help_: str) -> None:  # a Recipe field that is on or off, at the shipped recipe's
         on = getattr(SHIPPED, name)
-        r.add_argument(f"--{name}", action=argparse.BooleanOptionalAction, default=on,
+        r.add_argument(f"--{name.replace('_', '-')}", dest=name, action=argparse.BooleanOptionalAction, default=on,
                        help=f"{help_}; {'on' if on else 'off'} by default, as in the shipped recipe")  # fmt: skip
 
     switch(
@@ -438,6 +439,12 @@ def build_parser() -> argparse.ArgumentParser:
         "schedule",
         "the delay-safe loop goes on identifying the inertia and scales its velocity loop's kp and ki "
         "by the identified over the nominal inertia where that is above 1 (delay_safe_inertia_schedule)",
+    )
+    switch(
+        "velocity_ff",
+        "search the share of the reference's own velocity the delay-safe loop adds to its velocity command "
+        f"(delay_safe_velocity_ff, {VELOCITY_FF[1]:g}-{VELOCITY_FF[2]:g}; "
+        f"started at {START['delay_safe_velocity_ff']:g})",
     )
     r.add_argument(
         "--validation-sets", type=int, choices=range(1, MAX_VALIDATION_SETS + 1), default=SHIPPED.validation_sets,

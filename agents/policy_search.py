@@ -47,12 +47,13 @@ SPACE = [  # name, low, high, log scale
 ]  # fmt: skip
 PREVIEW_BRAKE = ("preview_share", 0.1, 0.6, False)  # the braking share onto the look-ahead
 DEADBAND = ("delay_safe_fffo_deadband_mm", 0.001, 0.015, True)  # the delay-safe loop's FFFO deadband
+VELOCITY_FF = ("delay_safe_velocity_ff", 0.0, 0.5, False)  # the delay-safe loop's share of the reference velocity
 GUARD = ("brake_guard_share", 0.4, 1.0, False)  # the braking guard's trip, a share of the torque limit
 START = {
     "share": 0.6, "look_ahead": 40.0, "landing_offset_mm": 0.009, "landing_tau_s": 0.01, "approach_kv": 0.0175,
     "approach_c": 400.0, "approach_limit_nm": 0.2, "kp": 0.01, "p": 100.0, "delay_safe_kp": 0.006,
     "delay_safe_p": 50.0, "delay_safe_residual_filter_s": 0.05, "identify_prior_samples": 1.0, "preview_share": 0.3,
-    "delay_safe_fffo_deadband_mm": 0.006, "brake_guard_share": 0.7,
+    "delay_safe_fffo_deadband_mm": 0.006, "brake_guard_share": 0.7, "delay_safe_velocity_ff": 0.15,
 }  # fmt: skip
 # the sampled-exact trajectory's start: it tracks the trajectory exactly, so it brakes at a higher share
 # without the lead that overshoots, and lands from nearer the target (the lowest summed training cost
@@ -83,6 +84,7 @@ class Recipe(NamedTuple):
     portable: bool = True  # candidates the same on any CPU (cma_minimise's ``portable``)
     start: str = "zoh"  # the search's start point, STARTS[start]
     schedule: bool = True  # the delay-safe loop's velocity gains scheduled on the identified inertia
+    velocity_ff: bool = False  # search the delay-safe loop's share of the reference velocity fed forward
 
 
 # what a run that recorded no such field ran with, for a field whose default changed what a search does
@@ -445,6 +447,7 @@ def _search(seed: int, recipe: Recipe, evaluator: Evaluator) -> dict[str, Any]:
     space = space + [PREVIEW_BRAKE] if recipe.preview_brake else space
     space = space + [DEADBAND] if recipe.deadband else space
     space = space + [GUARD] if recipe.guard else space
+    space = space + [VELOCITY_FF] if recipe.velocity_ff else space
     start = {name: STARTS[recipe.start][name] for name, *_ in space}
     make = recipe_controller(recipe)
     score, baselines = scorer(training, recipe.draws, recipe.behind_per_ms, recipe.hinge, evaluator, recipe.margin_mm)

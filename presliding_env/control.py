@@ -336,6 +336,8 @@ def controller_step(s, p, x_ref: float, u_residual: float) -> float:
         v_cmd = (p[L.DD_P] if safe else p[L.PGAIN]) * e + s[L.INT_X]
         if two_dof:
             v_cmd += w_ff
+        elif safe and p[L.DD_VFF] > 0.0:  # a share of the reference's own velocity: less lag behind it
+            v_cmd += p[L.DD_VFF] * (x_ref - s[L.X_REF_PREV]) / ts
         v_max = p[L.V_MAX]
         if v_cmd > v_max:
             v_cmd = v_max
@@ -530,6 +532,12 @@ class Controller:
         "that is above 1",
     )  # fmt: skip
 
+    delay_safe_velocity_ff: float = param(
+        0.0, "... this share of the reference's own velocity (its change over the last period) is added to its "
+        "velocity command (0: off): its lag behind a reference moving at v is (1 - share)·v/P instead of v/P, so "
+        "less of it is left to close when the reference stops", low=0, high=1,
+    )  # fmt: skip
+
     def __post_init__(self) -> None:
         validate_fields(self)
         if self.delay_fallback and (self.kind != L.CTRL_FFFO or self.ff_inertia <= 0.0):
@@ -537,6 +545,11 @@ class Controller:
                 f"{type(self).__name__}.delay_fallback=True needs the FFFO (its delay-safe loop; a p-pi-fffo "
                 f"controller) and ff_inertia > 0 (the undelayed response it compares with); got "
                 f"controller {self.name!r} and ff_inertia={self.ff_inertia!r}"
+            )
+        if self.delay_safe_velocity_ff > 0.0 and not self.delay_fallback:
+            raise ValueError(
+                f"{type(self).__name__}.delay_safe_velocity_ff={self.delay_safe_velocity_ff!r} needs "
+                "delay_fallback=True (the delay-safe loop it feeds)"
             )
         if self.delay_safe_inertia_schedule and not self.delay_fallback:
             raise ValueError(

@@ -189,18 +189,24 @@ CTRL, KP, KI, PGAIN, IGAIN, ANTIWINDUP, AG_KV, AG_C, AG_LIMIT = PARAMS.block(
     )
 )
 # fmt: on
-DD_ON, DD_STEP, DD_RATIO, DD_REST_MM, DD_REST_PERIODS, DD_KP, DD_P, DD_TAU, DD_DEADBAND, DD_SCHED = PARAMS.block(
-    "delay_fallback",  # detect a one-period computation delay and fall back to a delay-safe loop (0 = off)
-    ("DD_ON", "delay_fallback"),  # 1.0 = on
-    ("DD_STEP", "delay_step_nm"),  # a torque step of at least this much qualifies [Nm]
-    ("DD_RATIO", "delay_ratio"),  # response over the undelayed one at or above this: no delay
-    ("DD_REST_MM", "delay_rest_mm"),  # "at rest": the encoder moved at most this much per period [mm]
-    ("DD_REST_PERIODS", "delay_rest_periods"),  # ... for this many periods before the step
-    ("DD_KP", "delay_safe_kp"),  # the delay-safe loop: velocity-loop kp [Nm/(mm/s)]
-    ("DD_P", "delay_safe_p"),  # ... position gain [1/s]
-    ("DD_TAU", "delay_safe_residual_filter_s"),  # ... FFFO residual filter [s]
-    ("DD_DEADBAND", "delay_safe_fffo_deadband_mm"),  # ... no FFFO torque while holding within this [mm]
-    ("DD_SCHED", "delay_safe_inertia_schedule"),  # 1.0 = ... its kp, ki × max(1, feed-forward J / nominal J)
+DD_ON, DD_STEP, DD_RATIO, DD_REST_MM, DD_REST_PERIODS, DD_KP, DD_P, DD_TAU, DD_DEADBAND, DD_SCHED, DD_VFF = (
+    PARAMS.block(
+        "delay_fallback",  # detect a one-period computation delay and fall back to a delay-safe loop (0 = off)
+        ("DD_ON", "delay_fallback"),  # 1.0 = on
+        ("DD_STEP", "delay_step_nm"),  # a torque step of at least this much qualifies [Nm]
+        ("DD_RATIO", "delay_ratio"),  # response over the undelayed one at or above this: no delay
+        ("DD_REST_MM", "delay_rest_mm"),  # "at rest": the encoder moved at most this much per period [mm]
+        ("DD_REST_PERIODS", "delay_rest_periods"),  # ... for this many periods before the step
+        ("DD_KP", "delay_safe_kp"),  # the delay-safe loop: velocity-loop kp [Nm/(mm/s)]
+        ("DD_P", "delay_safe_p"),  # ... position gain [1/s]
+        ("DD_TAU", "delay_safe_residual_filter_s"),  # ... FFFO residual filter [s]
+        ("DD_DEADBAND", "delay_safe_fffo_deadband_mm"),  # ... no FFFO torque while holding within this [mm]
+        ("DD_SCHED", "delay_safe_inertia_schedule"),  # 1.0 = ... its kp, ki × max(1, feed-forward J / nominal J)
+        (
+            "DD_VFF",
+            "delay_safe_velocity_ff",
+        ),  # ... this share of the reference's velocity added to its velocity command
+    )
 )
 NOM_M, NOM_C, NOM_F_TAU, NOM_FC, NOM_FS, NOM_VS, NOM_DELTA, NOM_K, NOM_B = PARAMS.block(
     "fffo",  # the observer's identified (nominal) model
