@@ -134,6 +134,7 @@ def test_cli_help_bad_argument_missing_model(capsys):
     assert (other.zoh, other.start) == (True, "zoh")
     assert SHIPPED.schedule and not search_recipe(build_parser().parse_args(["search", "--no-schedule"])).schedule
     assert search_recipe(build_parser().parse_args(["search", "--validation-sets", "2"])).validation_sets == 2
+    assert search_recipe(build_parser().parse_args(["search", "--velocity-ff"])).velocity_ff
     with pytest.raises(SystemExit) as exit_:
         main(["search", "--validation-sets", "5"])
     assert exit_.value.code == 2 and "--validation-sets: invalid choice: 5" in capsys.readouterr().err

@@ -340,6 +340,45 @@ def test_without_identification_the_delay_safe_schedule_scales_by_the_feed_forwa
     assert not np.array_equal(torque(**told), torque(**told, delay_safe_inertia_schedule=True))
 
 
+@pytest.mark.parametrize("share", [0.0, 0.2, 0.5])
+def test_the_delay_safe_velocity_ff_shortens_the_lag_to_its_closed_form(share):
+    """``delay_safe_velocity_ff`` β adds β times the reference's own velocity to the delay-safe
+    loop's velocity command.  With the PI velocity loop's integral taking up friction and
+    viscous drag, the position loop's lag behind a reference moving at v settles at
+    (1 − β)·v/P: checked at the last period of a 150 mm move at 500 mm/s on a delayed axis
+    (P = 50/s: 10, 8 and 5 mm), within 1 %."""
+    ref = pe.settling_move(150.0, start_mm=100.0, hold_s=0.05)
+    ctrl = pe.make_controller({"controller": "p-pi-ag-2dof-id-dd", "delay_safe_velocity_ff": share})
+    tr = pe.simulate(ref, ctrl, friction="2sep", sensors=pe.SensorParams(delay_steps=1))
+    assert tr.final_state[L.DD_MODE] == 2.0  # the delay was read: the delay-safe loop ran
+    k = ref.moves[-1].end_step - 1  # the last period the reference moves
+    v = (ref.x_ref_mm[k] - ref.x_ref_mm[k - 1]) / ref.dt
+    lag = ref.x_ref_mm[k] - tr.x_meas_mm[k]
+    assert v == pytest.approx(500.0)
+    assert lag == pytest.approx((1.0 - share) * v / ctrl.delay_safe_p, rel=0.01)
+
+
+def test_the_delay_safe_velocity_ff_leaves_an_undelayed_run_unchanged():
+    """It acts in the delay-safe loop only: without a delay the torques match bit for bit."""
+    ref = pe.settling_move(25.7, start_mm=100.0, hold_s=0.1)
+    runs = [
+        pe.simulate(ref, {"controller": "p-pi-ag-2dof-id-dd", "delay_safe_velocity_ff": b}, friction="2sep").torque_nm
+        for b in (0.0, 0.3)
+    ]
+    np.testing.assert_array_equal(*runs)
+
+
+@pytest.mark.parametrize(
+    ("extra", "match"),
+    [({"delay_safe_velocity_ff": 0.2, "delay_fallback": False}, "needs delay_fallback"),
+     ({"delay_safe_velocity_ff": 1.5}, "delay_safe_velocity_ff"),
+     ({"delay_safe_velocity_ff": -0.1}, "delay_safe_velocity_ff")],
+)  # fmt: skip
+def test_the_delay_safe_velocity_ff_refuses_bad_values(extra, match):
+    with pytest.raises(ValueError, match=match):
+        pe.make_controller({"controller": "p-pi-ag-2dof-id-dd", **extra})
+
+
 def test_the_delay_fallback_needs_the_fffo_and_a_feed_forward_inertia():
     with pytest.raises(ValueError, match="delay_fallback"):
         pe.make_controller({"controller": "p-pi-ag-2dof-id", "delay_fallback": True})

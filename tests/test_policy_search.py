@@ -86,7 +86,7 @@ def test_training_and_validation_draws_never_touch_the_benchmark_or_the_held_out
 
 
 def test_encode_decode_round_trip_and_the_ranges():
-    space = ps.SPACE + [ps.PREVIEW_BRAKE, ps.DEADBAND, ps.GUARD]
+    space = ps.SPACE + [ps.PREVIEW_BRAKE, ps.DEADBAND, ps.GUARD, ps.VELOCITY_FF]
     z = [(-1.0) ** i * 0.4 * i for i in range(len(space))]
     assert ps.encode(ps.decode(z, space), space) == pytest.approx(z, abs=1e-9)
     start = {name: ps.START[name] for name, *_ in space}  # a start at a range's end is pulled just inside
@@ -107,6 +107,9 @@ def test_the_start_point_is_the_two_baselines_combined():
     assert c.brake_guard_share == 0.0  # the guard off unless searched
     guarded = ps.controller({name: ps.START[name] for name, *_ in space + [ps.GUARD]}, brake_plan=True)
     assert guarded.brake_guard_share == 0.7 and guarded.brake_guard_margin_mm == 0.005
+    assert c.delay_safe_velocity_ff == 0.0  # the delay-safe loop's velocity feed-forward off unless searched
+    fed = ps.controller({name: ps.START[name] for name, *_ in space + [ps.VELOCITY_FF]}, brake_plan=True)
+    assert fed.delay_safe_velocity_ff == 0.15
 
 
 def test_bad_recipes_are_refused():
@@ -132,7 +135,7 @@ def test_bad_recipes_are_refused():
 def test_every_start_is_a_point_of_the_whole_space():
     """Each named start holds every parameter any recipe searches, inside its range; the
     sampled-exact one differs from the look-ahead one in the trajectory's share and landing only."""
-    space = ps.SPACE + [ps.PREVIEW_BRAKE, ps.DEADBAND, ps.GUARD]
+    space = ps.SPACE + [ps.PREVIEW_BRAKE, ps.DEADBAND, ps.GUARD, ps.VELOCITY_FF]
     for start in ps.STARTS.values():
         for name, low, high, _ in space:
             assert low <= start[name] <= high, name
