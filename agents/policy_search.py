@@ -75,7 +75,7 @@ class Recipe(NamedTuple):
     draws: str = "wide"
     validate: int = 10  # the points of lowest training cost re-scored on validation draws
     validation_sets: int = 1  # how many sets of validation draws (each like the training draws) they are scored on
-    generations: int = 10
+    generations: int = 16  # 10 before: the 16-generation recipe met more held-out bars on 1028-1031 (docs/agents.md)
     population: int = 12
     behind_per_ms: float = BEHIND_PER_MS
     hinge: bool = False  # count time only where it is slower than the best 2-DOF baseline's
