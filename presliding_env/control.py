@@ -302,6 +302,8 @@ def controller_step(s, p, x_ref: float, u_residual: float) -> float:
     ts = p[L.TS]
     ctrl = p[L.CTRL]
     u_max = p[L.U_MAX]
+    w_raw = (x_ref - s[L.X_RAW_PREV]) / ts  # the reference's own velocity over the last period
+    s[L.X_RAW_PREV] = x_ref
     fallback = p[L.DD_ON] != 0.0
     mode = 0.0  # delay fallback: 0 not known yet, 1 no delay, 2 delayed
     if fallback:
@@ -337,7 +339,7 @@ def controller_step(s, p, x_ref: float, u_residual: float) -> float:
         if two_dof:
             v_cmd += w_ff
         elif safe and p[L.DD_VFF] > 0.0:  # a share of the reference's own velocity: less lag behind it
-            v_cmd += p[L.DD_VFF] * (x_ref - s[L.X_REF_PREV]) / ts
+            v_cmd += p[L.DD_VFF] * w_raw
         v_max = p[L.V_MAX]
         if v_cmd > v_max:
             v_cmd = v_max

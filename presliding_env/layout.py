@@ -37,7 +37,7 @@ U_PENDING, U_APPLIED = STATE.block(
     "U_PENDING",  # torque computed but not yet applied (one-sample delay) [Nm]
     "U_APPLIED",  # torque acting on the plant during the last period [Nm]
 )
-U_BASE, INT_V, INT_X, V_CMD, SATURATED, X_REF_PREV = STATE.block(
+U_BASE, INT_V, INT_X, V_CMD, SATURATED, X_REF_PREV, X_RAW_PREV = STATE.block(
     "controller",
     "U_BASE",  # reference controller output before the residual [Nm]
     "INT_V",  # velocity-loop integrator [Nm]
@@ -45,6 +45,7 @@ U_BASE, INT_V, INT_X, V_CMD, SATURATED, X_REF_PREV = STATE.block(
     "V_CMD",  # velocity reference from the outer loop [mm/s]
     "SATURATED",  # 1.0 if the last command was clipped to the torque limit
     "X_REF_PREV",  # position reference of the previous period [mm] (the trajectory's, 2-DOF)
+    "X_RAW_PREV",  # the reference itself in the previous period [mm] (never the trajectory's)
 )
 (
     TG_R,

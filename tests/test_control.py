@@ -6,6 +6,7 @@ import pytest
 
 import presliding_env as pe
 from presliding_env import layout as L
+from presliding_env.record import REC_V_CMD
 from presliding_env.references import ProfileBuilder
 
 
@@ -356,6 +357,26 @@ def test_the_delay_safe_velocity_ff_shortens_the_lag_to_its_closed_form(share):
     lag = ref.x_ref_mm[k] - tr.x_meas_mm[k]
     assert v == pytest.approx(500.0)
     assert lag == pytest.approx((1.0 - share) * v / ctrl.delay_safe_p, rel=0.01)
+
+
+def test_the_delay_safe_velocity_ff_feeds_the_reference_velocity_not_the_trajectory_change():
+    """The share multiplies the reference's own velocity even in the period the loop switches
+    to the delay-safe one, while the 2-DOF trajectory it leaves is still far behind the
+    reference (it starts at the trajectory's acceleration; the reference steps to 500 mm/s):
+    there the velocity commands with and without the share differ by exactly share·Δx_ref/Ts."""
+    ref = pe.settling_move(25.7, start_mm=100.0, hold_s=0.05)
+    runs = [
+        pe.simulate(ref, {"controller": "p-pi-ag-2dof-id-dd", "delay_safe_velocity_ff": b}, friction="2sep",
+                    sensors=pe.SensorParams(delay_steps=1))
+        for b in (0.0, 0.1)
+    ]  # fmt: skip
+    v_cmd = [tr.column(REC_V_CMD) for tr in runs]
+    k = int(np.flatnonzero(v_cmd[1] != v_cmd[0])[0])  # the first delay-safe period
+    move = ref.moves[-1]
+    assert move.start_step < k < move.start_step + 10  # right after the move's first torque step
+    w_ref = (ref.x_ref_mm[k] - ref.x_ref_mm[k - 1]) / ref.dt
+    assert w_ref == pytest.approx(500.0)
+    assert v_cmd[1][k] - v_cmd[0][k] == pytest.approx(0.1 * w_ref, rel=1e-9)
 
 
 def test_the_delay_safe_velocity_ff_leaves_an_undelayed_run_unchanged():
