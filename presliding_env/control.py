@@ -302,7 +302,7 @@ def controller_step(s, p, x_ref: float, u_residual: float) -> float:
     ts = p[L.TS]
     ctrl = p[L.CTRL]
     u_max = p[L.U_MAX]
-    w_raw = (x_ref - s[L.X_RAW_PREV]) / ts  # the reference's own velocity over the last period
+    x_raw_prev = s[L.X_RAW_PREV]  # the reference itself, one period ago (X_REF_PREV: the trajectory's)
     s[L.X_RAW_PREV] = x_ref
     fallback = p[L.DD_ON] != 0.0
     mode = 0.0  # delay fallback: 0 not known yet, 1 no delay, 2 delayed
@@ -339,7 +339,7 @@ def controller_step(s, p, x_ref: float, u_residual: float) -> float:
         if two_dof:
             v_cmd += w_ff
         elif safe and p[L.DD_VFF] > 0.0:  # a share of the reference's own velocity: less lag behind it
-            v_cmd += p[L.DD_VFF] * w_raw
+            v_cmd += p[L.DD_VFF] * (x_ref - x_raw_prev) / ts  # x_ref is the reference itself here
         v_max = p[L.V_MAX]
         if v_cmd > v_max:
             v_cmd = v_max

@@ -203,10 +203,7 @@ DD_ON, DD_STEP, DD_RATIO, DD_REST_MM, DD_REST_PERIODS, DD_KP, DD_P, DD_TAU, DD_D
         ("DD_TAU", "delay_safe_residual_filter_s"),  # ... FFFO residual filter [s]
         ("DD_DEADBAND", "delay_safe_fffo_deadband_mm"),  # ... no FFFO torque while holding within this [mm]
         ("DD_SCHED", "delay_safe_inertia_schedule"),  # 1.0 = ... its kp, ki × max(1, feed-forward J / nominal J)
-        (
-            "DD_VFF",
-            "delay_safe_velocity_ff",
-        ),  # ... this share of the reference's velocity added to its velocity command
+        ("DD_VFF", "delay_safe_velocity_ff"),  # ... this share of the reference's velocity fed forward
     )
 )
 NOM_M, NOM_C, NOM_F_TAU, NOM_FC, NOM_FS, NOM_VS, NOM_DELTA, NOM_K, NOM_B = PARAMS.block(
