@@ -19,36 +19,24 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import math
 from pathlib import Path
 
-from presliding_env.benchmark import evaluate, make_suite, summarize
+from delay_safe_feed_forward import cell_of
+
+from presliding_env.benchmark import evaluate, make_suite
 
 SEEDS = tuple(range(1100, 1112))
 SHARES = (0.0, 0.25, 0.5, 0.75, 1.0)
 COST_SHARES = (0.0, 0.05, 0.1, 0.2, 0.3)
 
 
-def _ms(t: float) -> str:
-    return f"{t * 1e3:.1f}" if math.isfinite(t) else "never"
-
-
 def row(spec: dict, plants: dict[str, list]) -> str:
-    out = []
+    """One table row: per suite, ``spec`` on its delayed plants, each with its own draw's seed."""
+    cells = []
     for scs in plants.values():
-        recs = []
-        for seed in SEEDS:
-            mine = [sc for sd, sc in scs if sd == seed]
-            if mine:
-                recs += evaluate(spec, mine, seeds=[seed])
-        s = summarize(recs)[0]
-        breaks = sum(not r["obeys_rules"] for r in recs)
-        out.append(
-            f"{s['fraction_settled'] * 100:.0f} %, {_ms(s['median_settling_time_s'])} / "
-            f"{_ms(s['p90_settling_time_s'])}, {breaks}, {s['median_overshoot_mm'] * 1e3:.1f} / "
-            f"{s['p90_overshoot_mm'] * 1e3:.1f} / {s['max_overshoot_mm'] * 1e3:.1f}"
-        )
-    return " | ".join(out)
+        by_seed = {seed: [sc for sd, sc in scs if sd == seed] for seed in SEEDS}
+        cells.append(cell_of([r for seed, mine in by_seed.items() if mine for r in evaluate(spec, mine, seeds=[seed])]))
+    return " | ".join(cells)
 
 
 def plants_table(run: Path) -> None:
